@@ -1,0 +1,56 @@
+# Two commands for a reader: `make figures` (main job, full thesis scale) and `make test`.
+# Every target depends on the environment stamp, so a fresh clone needs nothing else.
+SHELL := /bin/bash
+PYTHON ?= python3.11
+SCALE ?= full
+VENV := .venv
+PY := $(VENV)/bin/python
+UV := $(VENV)/bin/uv
+UV_VERSION := 0.13.14
+STAMP := $(VENV)/.stamp
+NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
+export THESIS_MNIST_DIR ?= $(CURDIR)/../shared/data/mnist
+export OMP_NUM_THREADS ?= 1
+export OPENBLAS_NUM_THREADS ?= 1
+export MKL_NUM_THREADS ?= 1
+
+.PHONY: setup test lint figures data recordings bench lock clean
+
+setup: $(STAMP)
+
+$(STAMP): environment.lock pyproject.toml
+	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (Python 3.11 is required)"; exit 1; }
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check "uv==$(UV_VERSION)"
+	$(UV) pip sync --quiet --python $(PY) --require-hashes --index-url https://pypi.org/simple environment.lock
+	$(UV) pip install --quiet --python $(PY) --no-deps -e .
+	$(PY) -m ipykernel install --sys-prefix --name python3 >/dev/null
+	touch $(STAMP)
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+test: lint
+	SCALE=quick $(PY) -m pytest -q
+
+figures: $(STAMP)
+	SCALE=$(SCALE) $(PY) -m thesislib.runner $(NOTEBOOKS)
+
+data: $(STAMP)
+	SCALE=$(SCALE) $(PY) -m thesislib.simulation
+	SCALE=$(SCALE) $(PY) -m thesislib.datasets
+
+recordings: $(STAMP)
+	SCALE=$(SCALE) $(PY) -m thesislib.recording
+
+bench: $(STAMP)
+	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+
+lock: $(STAMP)
+	$(UV) pip compile pyproject.toml --extra test --generate-hashes --python-version 3.11 \
+		--index-url https://pypi.org/simple -o environment.lock
+
+clean:
+	rm -rf build .pytest_cache .ruff_cache
+	find data -mindepth 1 ! -name README.md -exec rm -rf {} +

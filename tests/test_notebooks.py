@@ -1,0 +1,44 @@
+"""Every notebook executes headless at quick scale (the runner used by ``make figures``)."""
+
+import os
+from pathlib import Path
+
+import pytest
+
+from thesislib.config import ROOT
+from thesislib.runner import NotebookError, run_notebook
+
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_notebook_executes(path: Path, tmp_path, monkeypatch):
+    monkeypatch.setenv("SCALE", "quick")
+    monkeypatch.setenv("THESIS_FIGURES_DIR", str(tmp_path / "figures"))
+    res = run_notebook(path, out_dir=tmp_path / "build", timeout=900)
+    assert res.executed.is_file()
+    written = list((tmp_path / "figures").glob("*"))
+    assert written, f"{path.name} wrote no figure or table"
+
+
+def test_runner_reports_failing_cell(tmp_path):
+    nb = tmp_path / "99_broken.py"
+    nb.write_text('# %%\nx = 1\n\n# %%\nraise RuntimeError("boom " + str(x))\n')
+    with pytest.raises(NotebookError) as info:
+        run_notebook(nb, out_dir=tmp_path / "build", timeout=60)
+    msg = str(info.value)
+    assert "cell 1 failed" in msg and 'raise RuntimeError("boom "' in msg and "boom 1" in msg
+    assert (tmp_path / "build" / "99_broken.ipynb").is_file()  # partial copy kept for reading
+
+
+def test_runner_missing_notebook(tmp_path):
+    with pytest.raises(FileNotFoundError, match="notebook not found"):
+        run_notebook(tmp_path / "nope.py")
+
+
+def test_notebooks_have_no_install_cells():
+    for path in NOTEBOOKS:
+        text = path.read_text()
+        assert "pip install" not in text and "!pip" not in text, path.name
+    assert os.environ.get("SCALE", "quick") in {"quick", "full"}

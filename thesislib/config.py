@@ -1,0 +1,108 @@
+"""The two scales of every experiment, and the project's paths.
+
+One parameter, one code path: every notebook, command line and test reads the scale with
+:func:`get_scale`, which looks at the ``SCALE`` environment variable (``quick`` or ``full``).
+``quick`` is for tests and CI (minutes on two cores); ``full`` is the thesis's protocol and the
+default of ``make figures``. Counts live here and nowhere else.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, fields, replace
+from pathlib import Path
+
+__all__ = ["Scale", "SCALES", "get_scale", "ROOT", "DATA_DIR", "FIGURES_DIR", "BUILD_DIR"]
+
+ROOT = Path(__file__).resolve().parent.parent
+"""Repository root (the folder holding ``pyproject.toml``)."""
+
+DATA_DIR = Path(os.environ.get("THESIS_DATA_DIR", ROOT / "data"))
+"""Generated caches (git-ignored except its README)."""
+
+FIGURES_DIR = Path(os.environ.get("THESIS_FIGURES_DIR", ROOT / "figures"))
+"""Every figure and table the notebooks write."""
+
+BUILD_DIR = ROOT / "build"
+"""Executed notebook copies."""
+
+
+@dataclass(frozen=True)
+class Scale:
+    """What one scale means, in counts.
+
+    Attributes
+    ----------
+    name : str
+        ``"quick"`` or ``"full"``.
+    runs_per_terrain : int
+        Simulated runs per terrain and terrain-noise level (thesis: 500, section 4.6).
+    observations : int
+        Repetitions of each stochastic experiment for mean +- std plots (thesis: 10).
+    mnist_train, mnist_val, mnist_test : int
+        MNIST sizes (thesis: 50,000 / 10,000 / 10,000, section 3.4.3).
+    epochs : int
+        Training epochs for the verification curves (Fig 5.1).
+    pruning_observations : int
+        Repetitions of each pruning run (Figs 5.3, 5.5).
+    """
+
+    name: str
+    runs_per_terrain: int
+    observations: int
+    mnist_train: int
+    mnist_val: int
+    mnist_test: int
+    epochs: int
+    pruning_observations: int
+
+
+SCALES: dict[str, Scale] = {
+    "quick": Scale(
+        name="quick",
+        runs_per_terrain=10,
+        observations=2,
+        mnist_train=5_000,
+        mnist_val=1_000,
+        mnist_test=1_000,
+        epochs=3,
+        pruning_observations=2,
+    ),
+    "full": Scale(
+        name="full",
+        runs_per_terrain=500,
+        observations=10,
+        mnist_train=50_000,
+        mnist_val=10_000,
+        mnist_test=10_000,
+        epochs=10,
+        pruning_observations=10,
+    ),
+}
+
+
+def get_scale(name: str | None = None, **overrides) -> Scale:
+    """Return the :class:`Scale` named ``name``, else ``$SCALE``, else ``"quick"``.
+
+    Parameters
+    ----------
+    name : str, optional
+        ``"quick"`` or ``"full"``. Defaults to the ``SCALE`` environment variable, and to
+        ``"quick"`` when that is unset (so a stray import never starts a multi-hour job).
+    **overrides
+        Field values replacing the scale's own (e.g. ``runs_per_terrain=3``).
+
+    Raises
+    ------
+    ValueError
+        For an unknown scale name or an unknown field.
+    """
+    key = (name or os.environ.get("SCALE") or "quick").strip().lower()
+    if key not in SCALES:
+        raise ValueError(f"unknown scale {key!r}: choose one of {sorted(SCALES)} (env SCALE)")
+    scale = SCALES[key]
+    known = {f.name for f in fields(Scale)}
+    bad = sorted(set(overrides) - known)
+    if bad:
+        raise ValueError(f"unknown scale field(s) {bad}; known: {sorted(known)}")
+    return replace(scale, **overrides) if overrides else scale

@@ -1,0 +1,156 @@
+"""Execute the project's notebooks headless with nbclient.
+
+Notebooks are committed as jupytext *percent* scripts (``notebooks/NN_name.py``): plain Python
+with ``# %%`` cell markers, so diffs stay readable and no stale output is ever committed. This
+runner reads each one, executes it with nbclient in the ``notebooks/`` folder (so relative paths
+work), with a timeout per cell, and writes the executed copy to ``build/notebooks/NN_name.ipynb``
+(never over the source). A failing cell is reported with its source and traceback.
+
+Command line::
+
+    python -m thesislib.runner notebooks/01_terrains.py [...] [--timeout 1800]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .config import BUILD_DIR
+
+__all__ = ["NotebookError", "run_notebook", "main"]
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+class NotebookError(RuntimeError):
+    """A notebook cell failed; the message holds the cell's source and traceback."""
+
+
+@dataclass(frozen=True)
+class RunResult:
+    source: Path
+    executed: Path
+    seconds: float
+
+
+def _read(path: Path):
+    import jupytext
+
+    if path.suffix == ".ipynb":
+        import nbformat
+
+        return nbformat.read(path, as_version=4)
+    return jupytext.read(path, fmt="py:percent")
+
+
+def run_notebook(
+    path: str | Path,
+    out_dir: str | Path | None = None,
+    timeout: int = 3600,
+    kernel_name: str = "python3",
+    env: dict[str, str] | None = None,
+) -> RunResult:
+    """Execute one notebook headless and write the executed copy.
+
+    Parameters
+    ----------
+    path : str or Path
+        A percent-format ``.py`` notebook (or an ``.ipynb``).
+    out_dir : str or Path, optional
+        Folder for the executed ``.ipynb`` (default ``build/notebooks``).
+    timeout : int
+        Seconds allowed per cell.
+    kernel_name : str
+        Jupyter kernel; ``python3`` is the project venv's own kernel.
+    env : dict, optional
+        Extra environment variables for the kernel (e.g. ``{"SCALE": "quick"}``).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    NotebookError
+        If a cell raises; the message names the cell and shows its source and traceback.
+    """
+    import nbformat
+    from nbclient import NotebookClient
+    from nbclient.exceptions import CellExecutionError
+
+    path = Path(path).resolve()
+    if not path.is_file():
+        raise FileNotFoundError(f"notebook not found: {path}")
+    out_dir = Path(out_dir) if out_dir is not None else BUILD_DIR / "notebooks"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    executed = out_dir / (path.stem + ".ipynb")
+
+    nb = _read(path)
+    nb.metadata["kernelspec"] = {
+        "name": kernel_name,
+        "display_name": "Python 3",
+        "language": "python",
+    }
+    old_env = {k: os.environ.get(k) for k in (env or {})}
+    os.environ.update(env or {})  # the kernel inherits the environment of this process
+    t0 = time.perf_counter()
+    client = NotebookClient(
+        nb,
+        timeout=timeout,
+        kernel_name=kernel_name,
+        resources={"metadata": {"path": str(path.parent)}},
+    )
+    try:
+        client.execute()
+    except CellExecutionError as exc:
+        failed = next(
+            (
+                (i, c)
+                for i, c in enumerate(nb.cells)
+                if c.cell_type == "code"
+                and any(o.get("output_type") == "error" for o in c.get("outputs", []))
+            ),
+            (None, None),
+        )
+        i, cell = failed
+        src = cell.source if cell is not None else "<unknown cell>"
+        err = _ANSI.sub("", str(exc)).split("------------------")[-1].strip()
+        raise NotebookError(
+            f"{path.name}: cell {i} failed\n--- source ---\n{src}\n--- traceback ---\n{err}"
+        ) from None
+    finally:
+        for k, v in old_env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+        tmp = executed.with_suffix(".ipynb.tmp")
+        nbformat.write(nb, tmp)
+        tmp.replace(executed)
+    return RunResult(path, executed, time.perf_counter() - t0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("notebooks", nargs="+", type=Path)
+    parser.add_argument("--timeout", type=int, default=3600, help="seconds per cell")
+    parser.add_argument("--out", type=Path, default=None, help="folder for executed copies")
+    args = parser.parse_args(argv)
+    scale = os.environ.get("SCALE", "quick")
+    for nb in args.notebooks:
+        print(f"[runner] {nb} (SCALE={scale}) ...", flush=True)
+        try:
+            res = run_notebook(nb, out_dir=args.out, timeout=args.timeout)
+        except NotebookError as exc:
+            print(exc, file=sys.stderr)
+            return 1
+        print(f"[runner] {nb}: done in {res.seconds:.1f} s -> {res.executed}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
