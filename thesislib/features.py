@@ -1,0 +1,243 @@
+"""Feature vectors from the sensor matrices of simulated runs (thesis section 4.5).
+
+One run gives a ``(100, 24)`` matrix: 10 s at 10 Hz, sensors in Table 4.1 order (18 joint angles,
+then 6 foot contacts). A feature vector (Fig 4.14/4.15) takes ``timesteps`` consecutive steps
+after a warm-up skip (the original code skipped the first 10), picks sensors, normalises each
+sensor to [0, 1] with its range (Eq 4.6), clips (Eq 4.7) and concatenates *column by column*,
+sensor after sensor: with 40 steps and all sensors, values 0-39 are ATRf's 40 steps, 40-79
+ATRm's, ..., 720-959 the six foot contacts. Signal noise (Eq 4.8-4.11) is white Gaussian noise
+added to the normalised vector, clipped again.
+
+Everything is vectorised over all runs at once: ``values`` is ``(n_runs, n_steps, 24)``.
+
+Sensor selection (:func:`select_sensors`) takes ``"all"``, ``"angle"``, ``"foot"``, a joint type
+(``"TC"``/``"thoraco"``, ``"CTr"``/``"coxa"``, ``"FTi"``/``"femur"``), a leg (``"Rf"``, ``"Lm"``,
+... i.e. side R/L and position f/m/h), or a list of those and of sensor names such as ``"ATRf"``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "SENSOR_NAMES",
+    "SENSOR_GROUPS",
+    "WARMUP_STEPS",
+    "FeatureVectors",
+    "select_sensors",
+    "sensor_ranges",
+    "normalise",
+    "add_signal_noise",
+    "feature_vectors",
+    "feature_names",
+]
+
+#: Table 4.1: the 24 sensors, in the thesis's order (18 angles TC/CTr/FTi x R f,m,h / L f,m,h,
+#: then 6 foot contacts). The simulation returns its columns in this order.
+SENSOR_NAMES: tuple[str, ...] = tuple(
+    [f"A{j}{s}{p}" for j in ("T", "C", "F") for s in ("R", "L") for p in ("f", "m", "h")]
+    + [f"F{s}{p}" for s in ("R", "L") for p in ("f", "m", "h")]
+)
+
+#: Warm-up steps skipped before a window starts (the original ``create_dataset`` skipped 10).
+WARMUP_STEPS = 10
+
+_JOINT_ALIASES = {"TC": "T", "thoraco": "T", "CTr": "C", "coxa": "C", "FTi": "F", "femur": "F"}
+_LEGS = [f"{s}{p}" for s in ("R", "L") for p in ("f", "m", "h")]
+
+#: Named sensor groups (see module docstring).
+SENSOR_GROUPS: dict[str, tuple[str, ...]] = {
+    "all": SENSOR_NAMES,
+    "angle": SENSOR_NAMES[:18],
+    "foot": SENSOR_NAMES[18:],
+    **{
+        alias: tuple(n for n in SENSOR_NAMES[:18] if n[1] == code)
+        for alias, code in _JOINT_ALIASES.items()
+    },
+    **{leg: tuple(n for n in SENSOR_NAMES if n.endswith(leg)) for leg in _LEGS},
+}
+
+
+def select_sensors(sensors: str | Sequence[str] = "all") -> list[int]:
+    """Column indices (Table 4.1 order, no duplicates, sorted) for a sensor selection.
+
+    Parameters
+    ----------
+    sensors : str or sequence of str
+        A group name from :data:`SENSOR_GROUPS`, a sensor name from :data:`SENSOR_NAMES`, or a
+        sequence of those.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name (the message lists the known ones) or an empty selection.
+    """
+    items = [sensors] if isinstance(sensors, str) else list(sensors)
+    if not items:
+        raise ValueError("empty sensor selection")
+    chosen: set[str] = set()
+    for item in items:
+        if item in SENSOR_GROUPS:
+            chosen.update(SENSOR_GROUPS[item])
+        elif item in SENSOR_NAMES:
+            chosen.add(item)
+        else:
+            raise ValueError(
+                f"unknown sensor or group {item!r}; groups: {', '.join(SENSOR_GROUPS)}; "
+                f"sensors: {', '.join(SENSOR_NAMES)}"
+            )
+    return sorted(SENSOR_NAMES.index(n) for n in chosen)
+
+
+def sensor_ranges() -> np.ndarray:
+    """Normalisation range (min, max) per sensor, shape (24, 2), from the simulation.
+
+    The joint-angle ranges are the simulated joints' ranges (documented with the robot model in
+    :mod:`thesislib.simulation`); foot contacts are already in [0, 1] (Table 4.1).
+    """
+    from .simulation import SENSOR_RANGES
+
+    r = np.asarray(SENSOR_RANGES, dtype=float)
+    if r.shape != (len(SENSOR_NAMES), 2) or np.any(r[:, 1] <= r[:, 0]):
+        raise ValueError(f"SENSOR_RANGES must be (24, 2) with max > min, got {r.shape}")
+    return r
+
+
+def _check_values(values: np.ndarray) -> np.ndarray:
+    values = np.asarray(values, dtype=float)
+    if values.ndim == 2:
+        values = values[None]
+    if values.ndim != 3 or values.shape[2] != len(SENSOR_NAMES):
+        raise ValueError(
+            f"values must have shape (n_runs, n_steps, {len(SENSOR_NAMES)}) or "
+            f"(n_steps, {len(SENSOR_NAMES)}), got {np.shape(values)}"
+        )
+    if not np.all(np.isfinite(values)):
+        raise ValueError("values contain NaN or inf")
+    return values
+
+
+def normalise(values: np.ndarray, ranges: np.ndarray) -> tuple[np.ndarray, int]:
+    """Min-max scale to [0, 1] per sensor (Eq 4.6) and clip (Eq 4.7).
+
+    Parameters
+    ----------
+    values : ndarray, shape (..., n_sensors)
+    ranges : ndarray, shape (n_sensors, 2)
+        (min, max) per sensor.
+
+    Returns
+    -------
+    scaled : ndarray, same shape as ``values``
+    n_clipped : int
+        How many values fell outside their range and were clipped; a large count means a range
+        is wrong.
+    """
+    ranges = np.asarray(ranges, dtype=float)
+    lo, hi = ranges[:, 0], ranges[:, 1]
+    scaled = (values - lo) / (hi - lo)
+    n_clipped = int(np.count_nonzero((scaled < 0.0) | (scaled > 1.0)))
+    return np.clip(scaled, 0.0, 1.0), n_clipped
+
+
+def add_signal_noise(X: np.ndarray, std: float, seed: int | np.random.Generator = 0) -> np.ndarray:
+    """White Gaussian signal noise of standard deviation ``std`` (Eq 4.8-4.10), clipped (4.11).
+
+    ``std = 0`` returns ``X`` unchanged (a copy). ``X`` is a normalised array of any shape.
+    """
+    std = float(std)
+    if not np.isfinite(std) or std < 0:
+        raise ValueError(f"signal noise std must be a finite number >= 0, got {std!r}")
+    X = np.array(X, dtype=float, copy=True)
+    if std == 0:
+        return X
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    X += rng.normal(0.0, std, size=X.shape)
+    return np.clip(X, 0.0, 1.0, out=X)
+
+
+def feature_names(sensors: str | Sequence[str] = "all", timesteps: int = 40) -> list[str]:
+    """Names of the feature vector's entries, ``"ATRf[0]"``, ``"ATRf[1]"``, ... in order."""
+    idx = select_sensors(sensors)
+    return [f"{SENSOR_NAMES[i]}[{t}]" for i in idx for t in range(timesteps)]
+
+
+@dataclass(frozen=True)
+class FeatureVectors:
+    """Feature vectors of many runs.
+
+    Attributes
+    ----------
+    X : ndarray, shape (n_runs, n_sensors * timesteps)
+        Normalised, concatenated sensor after sensor.
+    sensor_names : tuple of str
+    timesteps : int
+    n_clipped : int
+        Values clipped by Eq 4.7 (before signal noise).
+    """
+
+    X: np.ndarray
+    sensor_names: tuple[str, ...]
+    timesteps: int
+    n_clipped: int
+
+    @property
+    def feature_names(self) -> list[str]:
+        return [f"{s}[{t}]" for s in self.sensor_names for t in range(self.timesteps)]
+
+
+def feature_vectors(
+    values: np.ndarray,
+    timesteps: int = 40,
+    sensors: str | Sequence[str] = "all",
+    skip: int = WARMUP_STEPS,
+    ranges: np.ndarray | None = None,
+    signal_noise: float = 0.0,
+    seed: int | np.random.Generator = 0,
+) -> FeatureVectors:
+    """Feature vectors of all runs at once (section 4.5, Fig 4.14).
+
+    Parameters
+    ----------
+    values : ndarray, shape (n_runs, n_steps, 24) or (n_steps, 24)
+        Raw sensor values in Table 4.1 order.
+    timesteps : int
+        Consecutive steps per window; ``skip + timesteps <= n_steps``.
+    sensors : str or sequence of str
+        Sensor selection, see :func:`select_sensors`.
+    skip : int
+        Warm-up steps skipped before the window.
+    ranges : ndarray, shape (24, 2), optional
+        Normalisation ranges; default :func:`sensor_ranges`.
+    signal_noise : float
+        Standard deviation of the signal noise (Eq 4.8-4.11), 0 for none.
+    seed : int or Generator
+        Seed of the signal noise.
+
+    Returns
+    -------
+    FeatureVectors
+        ``X`` has shape (n_runs, n_sensors * timesteps).
+    """
+    values = _check_values(values)
+    n_runs, n_steps, _ = values.shape
+    if int(timesteps) != timesteps or timesteps < 1:
+        raise ValueError(f"timesteps must be a positive integer, got {timesteps!r}")
+    if int(skip) != skip or skip < 0:
+        raise ValueError(f"skip must be a non-negative integer, got {skip!r}")
+    if skip + timesteps > n_steps:
+        raise ValueError(
+            f"too many timesteps: skip {skip} + timesteps {timesteps} > {n_steps} steps per run"
+        )
+    idx = select_sensors(sensors)
+    ranges = sensor_ranges() if ranges is None else np.asarray(ranges, dtype=float)
+    if ranges.shape != (len(SENSOR_NAMES), 2):
+        raise ValueError(f"ranges must have shape (24, 2), got {ranges.shape}")
+    window = values[:, skip : skip + timesteps, :][:, :, idx]  # (n, T, S)
+    scaled, n_clipped = normalise(window, ranges[idx])
+    X = np.ascontiguousarray(scaled.transpose(0, 2, 1)).reshape(n_runs, -1)  # sensor after sensor
+    X = add_signal_noise(X, signal_noise, seed)
+    return FeatureVectors(X, tuple(SENSOR_NAMES[i] for i in idx), int(timesteps), n_clipped)
