@@ -50,6 +50,14 @@ def test_vector_order_sensor_after_sensor():
     assert fv.feature_names[720] == "FRf[0]" and len(fv.feature_names) == 960
 
 
+def test_raw_vectors_are_unscaled():
+    v = synthetic()
+    v[0, 20, 0] = 5.0
+    fv = F.feature_vectors(v, timesteps=40, ranges=RANGES, normalised=False)
+    assert fv.X[0, 10] == 5.0 and fv.n_clipped == 0
+    np.testing.assert_array_equal(fv.X[1, 40:80], v[1, 10:50, 1])
+
+
 def test_subset_and_single_run():
     v = synthetic(1)
     fv = F.feature_vectors(v[0], timesteps=5, sensors="foot", skip=0, ranges=RANGES)

@@ -45,6 +45,11 @@ class Scale:
         Training epochs for the verification curves (Fig 5.1).
     pruning_observations : int
         Repetitions of each pruning run (Figs 5.3, 5.5).
+    xor_epochs : int
+        Training epochs of the XOR verification curves (Fig 5.1; thesis: up to 100).
+    sim_runs : int
+        Simulated runs per terrain and terrain-noise level in the stored sensor-data sweep
+        (``thesislib.simulation``; thesis: 500, Fig A2.4).
     """
 
     name: str
@@ -55,6 +60,8 @@ class Scale:
     mnist_test: int
     epochs: int
     pruning_observations: int
+    xor_epochs: int
+    sim_runs: int
 
 
 SCALES: dict[str, Scale] = {
@@ -67,6 +74,8 @@ SCALES: dict[str, Scale] = {
         mnist_test=1_000,
         epochs=3,
         pruning_observations=2,
+        xor_epochs=30,
+        sim_runs=5,
     ),
     "full": Scale(
         name="full",
@@ -77,6 +86,8 @@ SCALES: dict[str, Scale] = {
         mnist_test=10_000,
         epochs=10,
         pruning_observations=10,
+        xor_epochs=100,
+        sim_runs=500,
     ),
 }
 

@@ -197,6 +197,7 @@ def feature_vectors(
     ranges: np.ndarray | None = None,
     signal_noise: float = 0.0,
     seed: int | np.random.Generator = 0,
+    normalised: bool = True,
 ) -> FeatureVectors:
     """Feature vectors of all runs at once (section 4.5, Fig 4.14).
 
@@ -216,6 +217,8 @@ def feature_vectors(
         Standard deviation of the signal noise (Eq 4.8-4.11), 0 for none.
     seed : int or Generator
         Seed of the signal noise.
+    normalised : bool
+        ``False`` gives the raw concatenated values (Fig 4.15): no Eq 4.6/4.7, no signal noise.
 
     Returns
     -------
@@ -237,7 +240,11 @@ def feature_vectors(
     if ranges.shape != (len(SENSOR_NAMES), 2):
         raise ValueError(f"ranges must have shape (24, 2), got {ranges.shape}")
     window = values[:, skip : skip + timesteps, :][:, :, idx]  # (n, T, S)
-    scaled, n_clipped = normalise(window, ranges[idx])
-    X = np.ascontiguousarray(scaled.transpose(0, 2, 1)).reshape(n_runs, -1)  # sensor after sensor
-    X = add_signal_noise(X, signal_noise, seed)
+    if normalised:
+        window, n_clipped = normalise(window, ranges[idx])
+    else:
+        n_clipped = 0
+    X = np.ascontiguousarray(window.transpose(0, 2, 1)).reshape(n_runs, -1)  # sensor after sensor
+    if normalised:
+        X = add_signal_noise(X, signal_noise, seed)
     return FeatureVectors(X, tuple(SENSOR_NAMES[i] for i in idx), int(timesteps), n_clipped)

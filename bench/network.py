@@ -1,0 +1,133 @@
+"""Benchmark kitt_nn against scikit-learn's MLPClassifier on MNIST (issue 5).
+
+MNIST [784, 15, 10], sigmoid, batch 10, one epoch, single-threaded BLAS, both in this run:
+
+1. kitt_nn epoch time / MLPClassifier epoch time (sgd, logistic, batch 10, momentum 0)
+   -- target <= 0.3;
+2. kitt_nn epoch with half of the synapses removed / dense epoch -- target <= 1.2;
+3. predict time of the compacted net after removing 90 % of the synapses (thesis criterion
+   |w - w_init|, Eq 3.13, after one training epoch; dead inputs dropped) / dense predict time on
+   the 10,000 test images -- target <= 0.2.
+
+Run: ``python bench/network.py`` (needs the MNIST files, ``THESIS_MNIST_DIR``). Prints medians of
+a few repetitions and the ratios; exits 1 when a target is missed.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import warnings
+
+import numpy as np
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.neural_network import MLPClassifier
+from threadpoolctl import threadpool_limits
+
+from thesislib.data import load_mnist
+from thesislib.network import FeedForwardNetwork
+
+STRUCTURE = [784, 15, 10]
+LR = 0.03
+REPEATS = 3
+
+
+def _median_time(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def main() -> int:
+    X_tr, y_tr, _, _, X_te, y_te = load_mnist()
+    classes = np.arange(10)
+    with threadpool_limits(limits=1):
+        # -- 1. kitt_nn dense epoch (the SGD pass; history "seconds")
+        net = FeedForwardNetwork(STRUCTURE, seed=0)
+        net.fit(X_tr, y_tr, epochs=REPEATS, learning_rate=LR, monitor=False)
+        kitt_dense = float(np.median([h["seconds"] for h in net.history]))
+        # wall time of a whole fit(epochs=1) call, validation included, for reference
+        kitt_call = _median_time(
+            lambda: net.fit(X_tr, y_tr, epochs=1, learning_rate=LR, monitor=False), REPEATS
+        )
+
+        # -- scikit-learn, one partial_fit = one epoch
+        mlp = MLPClassifier(
+            hidden_layer_sizes=(STRUCTURE[1],),
+            activation="logistic",
+            solver="sgd",
+            batch_size=10,
+            learning_rate_init=LR,
+            learning_rate="constant",
+            momentum=0.0,
+            alpha=0.0,
+            random_state=0,
+        )
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            mlp.partial_fit(X_tr[:10], y_tr[:10], classes=classes)
+            sk_epoch = _median_time(lambda: mlp.partial_fit(X_tr, y_tr), REPEATS)
+
+        # -- 2. half of the synapses removed (random, seeded)
+        half = FeedForwardNetwork(STRUCTURE, seed=0)
+        rng = np.random.default_rng(0)
+        for layer, w in enumerate(half.weights):
+            half.remove_synapses(layer, rng.random(w.shape) < 0.5)
+        half.fit(X_tr, y_tr, epochs=REPEATS, learning_rate=LR, monitor=False)
+        kitt_half = float(np.median([h["seconds"] for h in half.history]))
+
+        # -- 3. remove 90 % by the thesis criterion, compact, predict
+        trained = FeedForwardNetwork(STRUCTURE, seed=0).fit(X_tr, y_tr, epochs=1, learning_rate=LR)
+        change = np.concatenate(
+            [
+                np.abs(w - w0).ravel()
+                for w, w0 in zip(trained.weights, trained.initial_weights, strict=True)
+            ]
+        )
+        n_remove = int(0.9 * change.size)
+        cut = np.sort(change)[n_remove]
+        pruned = trained.copy()
+        for layer, (w, w0) in enumerate(zip(trained.weights, trained.initial_weights, strict=True)):
+            pruned.remove_synapses(layer, np.abs(w - w0) < cut)
+        small = pruned.compact()
+        X_small = np.ascontiguousarray(X_te[:, small.input_indices])
+        assert np.array_equal(small.predict(X_small), pruned.predict(X_te))
+        reps = 15
+        dense_pred = _median_time(lambda: trained.predict(X_te), reps)
+        small_pred = _median_time(lambda: small.predict(X_small), reps)
+        small_pred_full = _median_time(lambda: small.predict(X_te), reps)
+
+    r1 = kitt_dense / sk_epoch
+    r2 = kitt_half / kitt_dense
+    r3 = small_pred / dense_pred
+    print(f"MNIST {STRUCTURE}, batch 10, lr {LR}, 1 BLAS thread, medians of {REPEATS} epochs")
+    print(f"  kitt_nn dense epoch (SGD pass)        {kitt_dense:8.3f} s")
+    print(f"  kitt_nn fit(epochs=1) call             {kitt_call:8.3f} s")
+    print(f"  sklearn MLPClassifier partial_fit      {sk_epoch:8.3f} s")
+    print(f"  kitt_nn epoch, 50 % synapses removed   {kitt_half:8.3f} s")
+    print(
+        f"  pruned 90 %: {pruned.n_synapses} synapses left, compact structure {small.structure}, "
+        f"test accuracy {trained.accuracy(X_te, y_te):.3f} dense -> {small.accuracy(X_small, y_te):.3f}"
+    )
+    print(f"  dense predict (10k test images)        {dense_pred * 1e3:8.2f} ms")
+    print(f"  compact predict (kept inputs only)     {small_pred * 1e3:8.2f} ms")
+    print(f"  compact predict (784 columns given)    {small_pred_full * 1e3:8.2f} ms")
+    checks = [
+        ("kitt epoch / sklearn epoch", r1, 0.3),
+        ("50 % removed epoch / dense epoch", r2, 1.2),
+        ("compact-90 % predict / dense predict", r3, 0.2),
+    ]
+    ok = True
+    for name, ratio, target in checks:
+        status = "ok" if ratio <= target else "MISSED"
+        ok &= ratio <= target
+        print(f"  {name:<40} {ratio:6.3f}  (target <= {target})  {status}")
+    print(f"  (compact predict with column selection / dense: {small_pred_full / dense_pred:.3f})")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
