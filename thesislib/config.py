@@ -36,7 +36,9 @@ class Scale:
     name : str
         ``"quick"`` or ``"full"``.
     runs_per_terrain : int
-        Simulated runs per terrain and terrain-noise level (thesis: 500, section 4.6).
+        Simulated runs per terrain and terrain-noise level in the stored sensor-data sweep
+        (``thesislib.simulation``; thesis: 500, section 4.6, Fig A2.4); also the most samples
+        per terrain a dataset can have.
     observations : int
         Repetitions of each stochastic experiment for mean +- std plots (thesis: 10).
     mnist_train, mnist_val, mnist_test : int
@@ -45,11 +47,11 @@ class Scale:
         Training epochs for the verification curves (Fig 5.1).
     pruning_observations : int
         Repetitions of each pruning run (Figs 5.3, 5.5).
+    pruning_criterion_observations : int
+        MNIST pruning runs per removal criterion in the criterion comparison (weight change,
+        magnitude, random).
     xor_epochs : int
         Training epochs of the XOR verification curves (Fig 5.1; thesis: up to 100).
-    sim_runs : int
-        Simulated runs per terrain and terrain-noise level in the stored sensor-data sweep
-        (``thesislib.simulation``; thesis: 500, Fig A2.4).
     """
 
     name: str
@@ -61,7 +63,7 @@ class Scale:
     epochs: int
     pruning_observations: int
     xor_epochs: int
-    sim_runs: int
+    pruning_criterion_observations: int
 
 
 SCALES: dict[str, Scale] = {
@@ -75,7 +77,7 @@ SCALES: dict[str, Scale] = {
         epochs=3,
         pruning_observations=2,
         xor_epochs=30,
-        sim_runs=5,
+        pruning_criterion_observations=1,
     ),
     "full": Scale(
         name="full",
@@ -87,7 +89,7 @@ SCALES: dict[str, Scale] = {
         epochs=10,
         pruning_observations=10,
         xor_epochs=100,
-        sim_runs=500,
+        pruning_criterion_observations=3,
     ),
 }
 

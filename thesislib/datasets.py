@@ -128,9 +128,15 @@ class DatasetConfig:
         d["data_split_ratio"] = list(self.data_split_ratio)
         return d
 
-    def key(self, scale: str) -> str:
-        """Short hash of the config and the scale (names the cached file)."""
-        blob = json.dumps({"config": self.to_json(), "scale": scale}, sort_keys=True)
+    def key(self, scale: str, source: str = "") -> str:
+        """Short hash of the config, the scale and the data source (names the cached file).
+
+        ``source`` identifies the sweep the runs come from (the simulation's model hash), so a
+        changed robot, terrain mapping or MuJoCo version never reuses a stale dataset.
+        """
+        blob = json.dumps(
+            {"config": self.to_json(), "scale": scale, "source": source}, sort_keys=True
+        )
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
 
@@ -329,9 +335,11 @@ def make_dataset(
     )
 
 
-def _paths(config: DatasetConfig, scale: str, root: Path | None) -> tuple[Path, Path]:
+def _paths(
+    config: DatasetConfig, scale: str, root: Path | None, source: str = ""
+) -> tuple[Path, Path]:
     folder = (root or _config.DATA_DIR / "datasets") / scale
-    stem = f"{config.name}-{config.key(scale)}"
+    stem = f"{config.name}-{config.key(scale, source)}"
     return folder / f"{stem}.npz", folder / f"{stem}.json"
 
 
@@ -445,8 +453,10 @@ def build_dataset(
         Cache folder instead of ``data/datasets``.
     """
     cfg = get_config(name) if isinstance(name, str) else name
+    from .simulation import model_hash
+
     sc = _config.get_scale(scale)
-    npz, meta = _paths(cfg, sc.name, Path(root) if root else None)
+    npz, meta = _paths(cfg, sc.name, Path(root) if root else None, source=model_hash())
     if cache and npz.is_file() and meta.is_file():
         return load_dataset(npz, cfg)
     values, terrain = _sweep_runs(cfg.terrain_noise, sc.name)
