@@ -3,7 +3,7 @@ import pytest
 
 from thesislib.data import make_xor
 from thesislib.network import FeedForwardNetwork
-from thesislib.recording import network_lines, read_rrd, record_training
+from thesislib.recording import network_lines, read_rrd, record_gait, record_training
 
 
 def _scalar(df):
@@ -47,3 +47,40 @@ def test_network_lines_follow_masks():
 def test_read_missing_file(tmp_path):
     with pytest.raises(FileNotFoundError, match="recording not found"):
         read_rrd(tmp_path / "none.rrd")
+
+
+def test_gait_recording_equals_simulation(tmp_path):
+    from thesislib.simulation import SENSOR_NAMES, simulate
+
+    path = tmp_path / "gait_ice.rrd"
+    values = record_gait("ice", path, seed=1)
+    stored = simulate("ice", 1, 0.0, seed=1).values[0]
+    np.testing.assert_array_equal(values, stored)  # recording does not change the run
+    rec = read_rrd(path)
+    times = None
+    for j, name in enumerate(SENSOR_NAMES):
+        group = "foot_contact" if name.startswith("F") else None
+        matches = [k for k in rec if k.endswith(f"/{name}") and k.startswith("/sensors/")]
+        assert len(matches) == 1, name
+        if group:
+            assert matches[0] == f"/sensors/foot_contact/{name}"
+        series = rec[matches[0]]
+        assert len(series) == 100
+        np.testing.assert_array_equal(_scalar(series), values[:, j].astype(float))
+        t = series["sim_time"].to_numpy()
+        times = t if times is None else times
+        np.testing.assert_array_equal(t, times)  # all series share the 10 Hz rows
+    assert times[0] == 100_000_000 and np.all(np.diff(times) == 100_000_000)
+    assert len(rec["/cpg/o1"]) == 100 and len(rec["/cpg/o2"]) == 100
+    trunk = rec["/world/robot/trunk"]
+    assert len(trunk) == 1000  # a pose after every physics step
+    assert set(trunk["sim_time"].to_numpy()[9::10]) >= set(times)  # joins the sensor rows
+    info = rec["/run/info"]["TextDocument:text"].iloc[0][0]
+    assert "terrain: ice" in info and "seed: 1" in info
+    assert "/world/terrain" in rec
+
+
+def test_gait_recording_bad_terrain(tmp_path):
+    with pytest.raises(ValueError, match="unknown terrain 'lava'"):
+        record_gait("lava", tmp_path / "x.rrd")
+    assert not list(tmp_path.iterdir())  # nothing half-written

@@ -125,6 +125,8 @@ __all__ = [
     "run_seeds",
     "simulate",
     "simulate_seeds",
+    "simulate_run",
+    "RunTrajectory",
     "generate_sweep",
     "load_sweep",
     "sweep_dir",
@@ -564,6 +566,81 @@ def simulate_seeds(
         run_index=np.flatnonzero(keep),
         run_seed=seeds[keep],
         reasons=reasons,
+    )
+
+
+@dataclass(frozen=True)
+class RunTrajectory:
+    """One run with everything needed to replay it (:func:`simulate_run`).
+
+    Attributes
+    ----------
+    result : SimResult
+        The run as :func:`simulate` returns it (``values`` empty if the run failed).
+    model : mujoco.MjModel
+        The run's own model (its floor parameters and heightfield).
+    qpos : ndarray, shape (N_STEPS, nq)
+        Generalised positions after every physics step.
+    time : ndarray, shape (N_STEPS,)
+        Simulation time after every physics step (s).
+    sample_steps : ndarray, shape (N_SAMPLES,)
+        The physics steps sampled at 10 Hz (rows of ``qpos`` behind ``result.values``).
+    cpg : ndarray, shape (N_SAMPLES, 2)
+        CPG outputs ``(o1, o2)`` per control step (Eq 4.1-4.2).
+    """
+
+    result: SimResult
+    model: mujoco.MjModel
+    qpos: np.ndarray
+    time: np.ndarray
+    sample_steps: np.ndarray
+    cpg: np.ndarray
+
+
+def simulate_run(
+    terrain: str, terrain_noise: float = 0.0, seed: int = 0, run: int = 0
+) -> RunTrajectory:
+    """Run ``run`` of ``simulate(terrain, run + 1, terrain_noise, seed)``, with its trajectory.
+
+    The same seeds, models and controls as :func:`simulate` (one thread, which gives the same
+    bytes), plus the state after every physics step, for recordings and animations.
+    """
+    check_terrain(terrain)
+    std = _check_noise(terrain_noise)
+    options = RunOptions()
+    seed_r = run_seeds(terrain, std, run + 1, seed)[run]
+    base = _base()
+    draw = _draw(terrain, std, int(seed_r), options, base)
+    phys = {k: v for k, v in terrain_physics(draw["features"][None]).items()}
+    runner = _Runner(base, 1, 1)
+    try:
+        values, extras, reasons = runner.run([draw], phys, options)
+        state = runner.state[0].copy()
+    finally:
+        runner.close()
+    model = runner.models[0]
+    nq = model.nq
+    # mjSTATE_FULLPHYSICS = time, qpos, qvel, act, ... (MuJoCo's state layout)
+    keep = reasons == 0
+    result = SimResult(
+        terrain=terrain,
+        terrain_noise=std,
+        values=values[keep],
+        sensor_names=SENSOR_NAMES,
+        dropped=int((~keep).sum()),
+        extras={k: a[keep] for k, a in extras.items()},
+        features=draw["features"][None][keep],
+        run_index=np.flatnonzero(keep) + run,
+        run_seed=np.array([seed_r], dtype=np.uint64)[keep],
+        reasons=reasons,
+    )
+    return RunTrajectory(
+        result=result,
+        model=model,
+        qpos=state[:, 1 : 1 + nq],
+        time=state[:, 0],
+        sample_steps=np.arange(CONTROL_INTERVAL - 1, N_STEPS, CONTROL_INTERVAL),
+        cpg=cpg_outputs(N_SAMPLES, options.cpg, warmup=draw["warmup"]),
     )
 
 
