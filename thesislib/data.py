@@ -10,12 +10,12 @@
 from __future__ import annotations
 
 import gzip
-import hashlib
 import os
 from pathlib import Path
 
 import numpy as np
 
+from ._io import sha256_file
 from .config import DATA_DIR
 
 __all__ = [
@@ -149,14 +149,6 @@ def mnist_dir() -> Path:
     return Path(env) if env else Path(DATA_DIR) / "mnist"
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()
-
-
 def _read_idx(path: Path, expected_magic: int, expected_dims: int) -> np.ndarray:
     raw = gzip.decompress(path.read_bytes())
     magic = int.from_bytes(raw[:4], "big")
@@ -181,7 +173,7 @@ def _load_raw(folder: Path) -> dict[str, np.ndarray]:
         path = folder / name
         if not path.is_file():
             raise FileNotFoundError(f"MNIST file {path} is missing (set THESIS_MNIST_DIR)")
-        got = _sha256(path)
+        got = sha256_file(path)
         if got != sha:
             raise ValueError(
                 f"MNIST file {path} has sha256 {got}, expected {sha}: wrong or corrupt"

@@ -24,6 +24,7 @@ Command line (``make recordings``)::
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -40,8 +41,8 @@ __all__ = [
     "record_pruning",
 ]
 
-RECORDINGS_DIR = ROOT / "recordings"
-"""Default output folder of ``make recordings`` (git-ignored)."""
+RECORDINGS_DIR = Path(os.environ.get("THESIS_RECORDINGS_DIR", ROOT / "recordings"))
+"""Default output folder of ``make recordings`` (git-ignored; env ``THESIS_RECORDINGS_DIR``)."""
 
 _POS = np.array([40, 110, 220], dtype=np.uint8)  # positive weight: blue
 _NEG = np.array([215, 50, 40], dtype=np.uint8)  # negative weight: red
@@ -59,8 +60,6 @@ def _stream(app: str, path: Path, recording_id: str):
 
 
 def _finish(rec, path: Path) -> Path:
-    import os
-
     rec.flush()
     rec.disconnect()
     path = Path(path)

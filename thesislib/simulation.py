@@ -97,6 +97,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
+from ._io import sha256_file
 from .config import DATA_DIR, Scale, get_scale
 from .cpg import TABLE_4_2, CPGParams, cpg_outputs, cpg_period, motor_to_angle, tripod_commands
 from .features import SENSOR_NAMES as _FEATURE_SENSOR_NAMES
@@ -908,14 +909,6 @@ def _versions() -> dict[str, str]:
     }
 
 
-def _sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def _atomic_write_bytes(path: Path, writer) -> None:
     tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
     try:
@@ -1061,7 +1054,7 @@ def generate_sweep(
                     meta = _read_chunk_meta(js)
                     _check_chunk_meta(js, meta, t, std, n_runs, seed)
                     npz = folder / f"{name}.npz"
-                    if not npz.exists() or _sha256(npz) != meta.get("npz_sha256"):
+                    if not npz.exists() or sha256_file(npz) != meta.get("npz_sha256"):
                         raise SimulationDataError(
                             f"sweep chunk {npz} is missing or does not match its metadata {js}"
                         )
@@ -1082,7 +1075,7 @@ def generate_sweep(
             arrays, meta = _simulate_chunk(t, std, n_runs, seed, runner, bar)
             npz = folder / f"{name}.npz"
             _atomic_write_bytes(npz, lambda fh, a=arrays: np.savez(fh, **a))
-            meta["npz_sha256"] = _sha256(npz)
+            meta["npz_sha256"] = sha256_file(npz)
             _write_json(folder / f"{name}.json", meta)
     finally:
         if runner is not None:
@@ -1190,7 +1183,7 @@ def _load_chunk(folder: Path, name: str, extras: bool) -> tuple[dict, dict]:
     meta = _read_chunk_meta(js)
     if not npz.exists():
         raise SimulationDataError(f"sweep chunk {npz} is missing (metadata {js} exists)")
-    if _sha256(npz) != meta.get("npz_sha256"):
+    if sha256_file(npz) != meta.get("npz_sha256"):
         raise SimulationDataError(f"sweep chunk {npz} is corrupt: its sha256 differs from {js}")
     try:
         with np.load(npz, allow_pickle=False) as z:
