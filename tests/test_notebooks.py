@@ -16,6 +16,7 @@ NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))
 def test_notebook_executes(path: Path, tmp_path, monkeypatch):
     monkeypatch.setenv("SCALE", "quick")
     monkeypatch.setenv("THESIS_FIGURES_DIR", str(tmp_path / "figures"))
+    monkeypatch.setenv("THESIS_RECORDINGS_DIR", str(tmp_path / "recordings"))
     res = run_notebook(path, out_dir=tmp_path / "build", timeout=900)
     assert res.executed.is_file()
     written = list((tmp_path / "figures").glob("*"))

@@ -84,3 +84,34 @@ def test_gait_recording_bad_terrain(tmp_path):
     with pytest.raises(ValueError, match="unknown terrain 'lava'"):
         record_gait("lava", tmp_path / "x.rrd")
     assert not list(tmp_path.iterdir())  # nothing half-written
+
+
+def test_pruning_recording_round_trip(tmp_path):
+    from thesislib.data import train_val_test_split
+    from thesislib.pruning import XOR_PROTOCOL, prune
+    from thesislib.recording import logged, record_pruning
+
+    X, y = make_xor(2)
+    X_tr, y_tr, X_va, y_va, X_te, y_te = train_val_test_split(X, y, seed=2)
+    kw = XOR_PROTOCOL.prune_kwargs(levels=(50, 20))
+    steps = []
+    result = prune(
+        XOR_PROTOCOL.network(seed=2),
+        X_tr, y_tr, X_va, y_va,
+        X_test=X_te, y_test=y_te, seed=2,
+        callback=lambda step, net, row: steps.append(net.copy()),
+        **kw,
+    )  # fmt: skip
+    path = tmp_path / "prune.rrd"
+    df = record_pruning(steps, result.history, path)
+    rec = read_rrd(path)
+    n = len(result.history)
+    left = rec["/pruning/synapses/synapses_left"]
+    assert list(left["pruning_step"]) == list(range(n))
+    np.testing.assert_array_equal(logged(left, "Scalars:scalars"), result.history["synapses left"])
+    drawn = rec["/network/synapses"]["LineStrips2D:strips"]
+    assert [len(s) for s in drawn] == [net.n_synapses for net in steps]
+    assert steps[-1].n_synapses == result.network.n_synapses  # the last drawing is the minimum
+    np.testing.assert_array_equal(df["accepted net synapses"], [s.n_synapses for s in steps])
+    with pytest.raises(ValueError, match="networks for"):
+        record_pruning(steps[:-1], result.history, tmp_path / "bad.rrd")

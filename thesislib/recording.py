@@ -35,6 +35,7 @@ from .config import ROOT
 __all__ = [
     "RECORDINGS_DIR",
     "read_rrd",
+    "logged",
     "network_layout",
     "network_lines",
     "record_training",
@@ -96,6 +97,20 @@ def read_rrd(path: str | Path) -> dict:
         sort = [c for c in ("sim_time", "epoch", "pruning_step") if c in df.columns]
         out[entity] = df.sort_values(sort, kind="stable").reset_index(drop=True) if sort else df
     return out
+
+
+def logged(df, component: str, row: int | None = None) -> np.ndarray:
+    """A component of a :func:`read_rrd` frame as a numpy array.
+
+    With ``row``: that row's batch, stacked (e.g. the vertex positions of a mesh, shape (n, 3)).
+    Without: one value per row, for components logged one value at a time (``Scalars:scalars``
+    series), shape (n_rows,) or (n_rows, k).
+    """
+    col = df[component]
+    if row is not None:
+        cell = col.iloc[row]
+        return np.stack([np.asarray(v) for v in cell]) if len(cell) else np.zeros((0,))
+    return np.stack([np.asarray(cell[0]) for cell in col])
 
 
 # ----------------------------------------------------------------------------- network view
@@ -304,20 +319,31 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
         rec.set_time("pruning_step", sequence=k)
         _log_network(rec, "network", net)
         rec.log("network/structure", rr.TextDocument(str(net.live_structure())))
+    # Table 5.2's rows describe each step's candidate (accepted or not); the drawing is the
+    # network accepted after the step, whose size is logged beside them.
+    accepted_net = np.array([net.n_synapses for net in steps], dtype=float)
+    _send_series(
+        rec,
+        "pruning/synapses/accepted_net",
+        lambda t: rr.TimeColumn("pruning_step", sequence=t),
+        np.arange(len(steps)),
+        accepted_net,
+    )
     series = {
         "synapses/synapses_left": "synapses left",
         "synapses/input_neurons_left": "input neurons left",
         "accuracy/after_pruning": "accuracy after pruning",
         "accuracy/validation": "validation accuracy",
         "accuracy/test": "test accuracy",
+        "accepted": "retrained",
     }
-    logged = {}
+    logged = {"accepted net synapses": accepted_net}
     steps_idx = np.arange(len(history))
     ps = lambda t: rr.TimeColumn("pruning_step", sequence=t)  # noqa: E731
     for entity, col in series.items():
         if col not in history.columns:
             continue
-        vals = history[col].to_numpy(dtype=float)
+        vals = history[col].astype("Float64").to_numpy(dtype=float, na_value=np.nan)
         ok = np.isfinite(vals)
         if ok.any():
             _send_series(rec, f"pruning/{entity}", ps, steps_idx[ok], vals[ok])
@@ -558,42 +584,38 @@ def record_xor_views(out: str | Path = RECORDINGS_DIR, seed: int = 0) -> list[Pa
     Writes ``xor_training.rrd`` (network, data, decision regions and curves per epoch) and
     ``xor_pruning.rrd`` (one drawing per pruning step, Table 5.2's values as series).
     """
-    from .data import make_xor
-    from .network import FeedForwardNetwork
-    from .pruning import XOR_LEVELS, prune
+    from .data import make_xor, train_val_test_split
+    from .pruning import XOR_PROTOCOL, prune
 
     out = Path(out)
     X, y = make_xor(seed)
-    rng = np.random.default_rng(seed)
-    idx = rng.permutation(len(y))
-    n_tr, n_va = int(0.8 * len(y)), int(0.1 * len(y))
-    tr, va, te = idx[:n_tr], idx[n_tr : n_tr + n_va], idx[n_tr + n_va :]
-    net = FeedForwardNetwork([2, 100, 1], seed=seed)
+    X_tr, y_tr, X_va, y_va, X_te, y_te = train_val_test_split(X, y, seed=seed)
+    proto = XOR_PROTOCOL
+    net = proto.network(seed=seed)
     record_training(
         net,
-        X[tr],
-        y[tr],
+        X_tr,
+        y_tr,
         out / "xor_training.rrd",
-        epochs=30,
-        learning_rate=0.5,
-        X_val=X[va],
-        y_val=y[va],
+        epochs=proto.train_epochs,
+        learning_rate=proto.learning_rate,
+        batch_size=proto.batch_size,
+        X_val=X_va,
+        y_val=y_va,
         seed=seed,
     )
     steps: list = []
     result = prune(
         net,
-        X[tr],
-        y[tr],
-        X[va],
-        y[va],
-        required_accuracy=0.9,
-        levels=XOR_LEVELS,
-        X_test=X[te],
-        y_test=y[te],
-        learning_rate=0.5,
+        X_tr,
+        y_tr,
+        X_va,
+        y_va,
+        X_test=X_te,
+        y_test=y_te,
         seed=seed,
         callback=lambda step, network, row: steps.append(network.copy()),
+        **proto.prune_kwargs(),
     )
     record_pruning(steps, result.history, out / "xor_pruning.rrd")
     return [out / "xor_training.rrd", out / "xor_pruning.rrd"]

@@ -1,0 +1,98 @@
+"""Benchmark the pruning loop (issue 6): wall time of the full MNIST and the XOR runs.
+
+Both runs use the protocols of the notebook (``thesislib.pruning.MNIST_PROTOCOL`` and
+``XOR_PROTOCOL``), network seed 0, single-threaded BLAS, no cache:
+
+1. MNIST [784, 15, 10] on 50,000 / 10,000 / 10,000 images, weight-change criterion: wall time
+   (initial 10 dense epochs included) -- target <= 180 s on the project's 2-core machine, ending
+   at <= 260 live synapses with the required validation accuracy 0.89 held. The peer measured
+   in the same run is one dense training epoch of the same network, so the run is also printed
+   as "dense-epoch equivalents" (comparable between machines).
+2. XOR [2, 100, 1] -- target <= 20 s, ending at a structure of at most [2, 3, 1].
+
+Run: ``.venv/bin/python bench/pruning.py [--criterion weight_change] [--seeds 0] [--skip-mnist]``
+(needs the MNIST files, ``THESIS_MNIST_DIR``). Exits 1 when a target is missed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from threadpoolctl import threadpool_limits
+
+from thesislib import pruning
+from thesislib.data import load_mnist, make_xor, train_val_test_split
+from thesislib.pruning import MNIST_PROTOCOL, XOR_PROTOCOL
+
+MNIST_TARGET_S = 180.0
+MNIST_TARGET_SYNAPSES = 260
+XOR_TARGET_S = 20.0
+XOR_TARGET_HIDDEN = 3
+
+
+def run_xor(seed: int) -> tuple[float, pruning.PruningResult]:
+    X, y = make_xor(seed=seed)
+    Xtr, ytr, Xv, yv, Xte, yte = train_val_test_split(X, y, (0.5, 0.25, 0.25), seed=seed)
+    t0 = time.perf_counter()
+    res = pruning.prune(
+        XOR_PROTOCOL.network(seed=seed), Xtr, ytr, Xv, yv, X_test=Xte, y_test=yte, seed=seed,
+        **XOR_PROTOCOL.prune_kwargs(),
+    )  # fmt: skip
+    return time.perf_counter() - t0, res
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--criterion", default="weight_change", choices=sorted(pruning.CRITERIA))
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0])
+    ap.add_argument("--skip-mnist", action="store_true")
+    args = ap.parse_args(argv)
+    ok = True
+    with threadpool_limits(limits=1):
+        for seed in args.seeds:
+            secs, res = run_xor(seed)
+            hit = secs <= XOR_TARGET_S and res.structure[1] <= XOR_TARGET_HIDDEN
+            ok &= hit
+            print(
+                f"XOR   seed {seed}: {secs:6.2f} s (target <= {XOR_TARGET_S:.0f} s, ratio "
+                f"{secs / XOR_TARGET_S:.3f}); {res.structure}, 300 -> {res.n_synapses} synapses "
+                f"(target <= [2, {XOR_TARGET_HIDDEN}, 1]), {len(res.history) - 1} steps, val "
+                f"{res.validation_accuracy:.4f}, test {res.test_accuracy:.4f}  "
+                f"{'OK' if hit else 'MISS'}"
+            )
+        if args.skip_mnist:
+            return 0 if ok else 1
+        Xtr, ytr, Xv, yv, Xte, yte = load_mnist()
+        peer = MNIST_PROTOCOL.network(seed=0)
+        t0 = time.perf_counter()
+        peer.fit(Xtr, ytr, epochs=1, learning_rate=MNIST_PROTOCOL.learning_rate, monitor=False)
+        epoch_s = time.perf_counter() - t0
+        print(f"peer: one dense MNIST epoch (50,000 images, batch 10) {epoch_s:.2f} s")
+        for seed in args.seeds:
+            t0 = time.perf_counter()
+            res = pruning.prune(
+                MNIST_PROTOCOL.network(seed=seed), Xtr, ytr, Xv, yv, criterion=args.criterion,
+                X_test=Xte, y_test=yte, seed=seed, **MNIST_PROTOCOL.prune_kwargs(),
+            )  # fmt: skip
+            secs = time.perf_counter() - t0
+            h = res.history
+            held = res.validation_accuracy >= MNIST_PROTOCOL.required_accuracy
+            hit = secs <= MNIST_TARGET_S and res.n_synapses <= MNIST_TARGET_SYNAPSES and held
+            ok &= hit
+            print(
+                f"MNIST seed {seed} ({args.criterion}): {secs:6.1f} s (target <= "
+                f"{MNIST_TARGET_S:.0f} s, ratio {secs / MNIST_TARGET_S:.3f}; "
+                f"{secs / epoch_s:.0f} dense-epoch equivalents); {res.structure}, 11910 -> "
+                f"{res.n_synapses} synapses (target <= {MNIST_TARGET_SYNAPSES}), "
+                f"{len(h) - 1} steps, {int(h['epochs to retrain'].sum())} retraining epochs, "
+                f"val {res.validation_accuracy:.4f} (required "
+                f"{MNIST_PROTOCOL.required_accuracy}), test {res.test_accuracy:.4f}  "
+                f"{'OK' if hit else 'MISS'}"
+            )
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
