@@ -45,7 +45,7 @@ recordings: $(STAMP)
 	SCALE=$(SCALE) $(PY) -m thesislib.recording
 
 bench: $(STAMP)
-	@for b in bench/*.py; do echo "== $$b"; $(PY) $$b || exit 1; done
+	@fail=0; for b in bench/*.py; do echo "== $$b"; $(PY) $$b || { echo "!! $$b missed a target"; fail=1; }; done; exit $$fail
 
 lock: $(STAMP)
 	$(UV) pip compile pyproject.toml --extra test --generate-hashes --python-version 3.11 \
