@@ -67,10 +67,11 @@ height H       heightfield peak-to-peak            bumps at footstep scale (5 cm
 =============  ==================================  =====================================================
 
 Values outside the table's ranges (terrain noise has no upper clip, Eq 4.5) are clipped to the
-physically valid range of each parameter (h to [0, 100], e to [0, 2], amplitude to 0.08 m).
+physically valid range of each parameter (h to [0, 100], e to [0, 2], amplitude to
+:data:`MAX_AMPLITUDE` = 0.16 m, the heightfield's compiled elevation).
 
-Heightfield: 4 m x 4 m, 2 cm cells; one of :data:`N_FIELDS` smooth random fields (Gaussian
-filtered white noise, correlation ~4 cm, fixed seeds), picked per run by the run's seed, with a
+Heightfield: 4 m x 4 m, 81 x 81 points (5 cm cells); one of :data:`N_FIELDS` smooth random
+fields (Gaussian filtered white noise, sigma one cell: correlation ~5 cm, fixed seeds), picked per run by the run's seed, with a
 random start position (within 0.6 m of the centre) and heading, scaled by the run's amplitude.
 
 Failed runs (dropped, counted per reason in :data:`DROP_REASONS`, never kept silently):
