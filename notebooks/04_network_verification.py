@@ -24,20 +24,18 @@
 # Table 5.1 (per-class F1 on the MNIST test set), Fig 5.2 (epoch time).
 
 # %%
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from thesislib._verification import MNIST_SETTINGS, XOR_SETTINGS, verification_run
-from thesislib.config import FIGURES_DIR, get_scale
+from thesislib.config import get_scale
 from thesislib.data import make_xor
 from thesislib.network import TRANSFERS
+from thesislib.plotting import save_figure, save_table, setup_style
 
+setup_style()
 scale = get_scale()
-FIGURES_DIR.mkdir(parents=True, exist_ok=True)
 print(scale)
 
 # %% [markdown]
@@ -55,7 +53,7 @@ ax.axvline(0, color="grey", lw=0.5)
 ax.set(xlabel="z", ylabel="f(z)", title="Fig 3.2: transfer functions")
 ax.legend()
 fig.tight_layout()
-fig.savefig(FIGURES_DIR / "fig3.2_transfer_functions.png", dpi=150)
+save_figure(fig, "fig3.2_transfer_functions")
 
 # %% [markdown]
 # ## Fig 3.11: the XOR data set
@@ -72,7 +70,7 @@ ax.set(xlim=(0, 1), ylim=(0, 1), xlabel="$x_1$", ylabel="$x_2$", title="Fig 3.11
 ax.set_aspect("equal")
 ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2)
 fig.tight_layout()
-fig.savefig(FIGURES_DIR / "fig3.11_xor_data.png", dpi=150)
+save_figure(fig, "fig3.11_xor_data")
 
 # %% [markdown]
 # ## Training both networks
@@ -102,7 +100,7 @@ for ax, curves, title in ((axes[0], xor_curves, "XOR"), (axes[1], mnist_curves, 
     ax.legend(loc="lower right")
 fig.suptitle(f"Fig 5.1: learning progress ({scale.observations} observations, mean +- std)")
 fig.tight_layout()
-fig.savefig(FIGURES_DIR / "fig5.1_accuracy_per_epoch.png", dpi=150)
+save_figure(fig, "fig5.1_accuracy_per_epoch")
 
 final = pd.concat(
     [
@@ -122,8 +120,7 @@ table.columns = [str(c) for c in table.columns]
 table["avg"] = table.mean(axis=1)
 table = table.round(2)
 table.index.name = "net"
-table.to_csv(FIGURES_DIR / "table5.1_f1_mnist.csv")
-(FIGURES_DIR / "table5.1_f1_mnist.md").write_text(table.to_markdown() + "\n")
+save_table(table, "table5.1_f1_mnist", floatfmt=".2f")
 table
 
 # %% [markdown]
@@ -144,5 +141,5 @@ ax.bar(
 )
 ax.set(ylabel="seconds per epoch", title=f"Fig 5.2: MNIST epoch time ({scale.mnist_train} samples)")
 fig.tight_layout()
-fig.savefig(FIGURES_DIR / "fig5.2_epoch_time.png", dpi=150)
+save_figure(fig, "fig5.2_epoch_time")
 times
