@@ -93,7 +93,7 @@ assert np.array_equal(atrf, values[:, SENSOR_NAMES.index("ATRf")].astype(float))
 
 # %% [markdown]
 # ## XOR: training and pruning as live views
-# `xor_training.rrd` draws the [2, 100, 1] network per epoch (blue positive, red negative
+# `xor_training.rrd` draws the [2, 100, 1] network per epoch (red positive, blue negative
 # weights; width by magnitude), the data of Fig 3.11 over the decision regions, and the
 # accuracy and error curves; `xor_pruning.rrd` replays the pruning run of section 5.2.1 on a
 # `pruning_step` timeline: lines vanish as synapses are removed, dead neurons disappear.
@@ -127,8 +127,8 @@ buf = np.frombuffer(bytes(img["Image:buffer"].iloc[-1][0]), dtype=np.uint8).resh
 axes[1].imshow(buf)
 data = tr["/xor/data"]
 xy = logged(data, "Points2D:positions", row=0)
-cls = np.asarray([(int(c) >> 8) & 255 for c in data["Points2D:colors"].iloc[0]]) > 150
-axes[1].scatter(xy[:, 0], xy[:, 1], s=2, c=np.where(cls, "tab:blue", "tab:red"))
+cls = np.asarray([(int(c) >> 24) & 255 for c in data["Points2D:colors"].iloc[0]]) > 150  # red
+axes[1].scatter(xy[:, 0], xy[:, 1], s=2, c=np.where(cls, "tab:red", "tab:blue"))
 axes[1].set_title("data and decision regions (last epoch)")
 axes[1].axis("off")
 draw_logged_network(axes[2], pr, -1, "minimal structure (last pruning step)")

@@ -39,8 +39,8 @@ def test_network_lines_follow_masks():
     assert len(strips) == net.n_synapses == 8 + 8
     assert len(points) == 2 + 4 + 2  # the dead input is not drawn
     w = net.weights[1].ravel()
-    # colour encodes the sign: blue for positive, red for negative (last 8 lines: layer 1)
-    assert np.all((colours[-8:, 2] > colours[-8:, 0]) == (w >= 0))
+    # colour encodes the sign: red for positive, blue for negative (last 8 lines: layer 1)
+    assert np.all((colours[-8:, 0] > colours[-8:, 2]) == (w >= 0))
     assert radii.max() == pytest.approx(0.04)
 
 

@@ -45,8 +45,9 @@ __all__ = [
 RECORDINGS_DIR = Path(os.environ.get("THESIS_RECORDINGS_DIR", ROOT / "recordings"))
 """Default output folder of ``make recordings`` (git-ignored; env ``THESIS_RECORDINGS_DIR``)."""
 
-_POS = np.array([40, 110, 220], dtype=np.uint8)  # positive weight: blue
-_NEG = np.array([215, 50, 40], dtype=np.uint8)  # negative weight: red
+# the colour convention of :func:`thesislib.pruning.draw_network`
+_POS = np.array([205, 25, 25], dtype=np.uint8)  # positive weight: red
+_NEG = np.array([25, 50, 205], dtype=np.uint8)  # negative weight: blue
 _NEURON = np.array([40, 40, 40], dtype=np.uint8)
 
 
@@ -132,7 +133,7 @@ def network_layout(structure: Sequence[int], width: float = 10.0, height: float 
 def network_lines(network, max_radius: float = 0.04, max_lines: int = 20000):
     """Line segments of the live synapses: ``(strips, colours, radii, points, point_colours)``.
 
-    ``strips`` has shape (n, 2, 2); colour encodes sign (blue +, red -), radius |w| relative to
+    ``strips`` has shape (n, 2, 2); colour encodes sign (red +, blue -), radius |w| relative to
     the largest live weight. Only live neurons are returned as points. With more than
     ``max_lines`` live synapses the largest ones are kept (drawing 10^4+ lines is unreadable).
     """
@@ -180,7 +181,8 @@ def _decision_image(network, lo=(0.0, 0.0), hi=(1.0, 1.0), n=64) -> np.ndarray:
     out = network.forward(np.column_stack([gx.ravel(), gy.ravel()]))
     p = out[:, 0] if out.shape[1] == 1 else out.argmax(axis=1) / max(out.shape[1] - 1, 1)
     p = np.clip(p, 0, 1).reshape(n, n, 1)
-    img = (1 - p) * np.array([250, 220, 180]) + p * np.array([170, 200, 250])
+    # class 0 light blue, class 1 light red (the data points: blue / red)
+    img = (1 - p) * np.array([190, 205, 250]) + p * np.array([250, 195, 185])
     return img.astype(np.uint8)
 
 
