@@ -112,7 +112,7 @@ for fig_id, group in (("fig4.17", "angle"), ("figA4.16", "foot")):
 # `data/datasets/` with a content hash.
 
 # %%
-built = [datasets.build_dataset(name, scale=scale.name) for name in datasets.TABLE_4_5]
+built = datasets.build_datasets(scale=scale.name, progress=False, sweep=sweep)
 table = datasets.dataset_table(built)
 save_table(table, "table4.5_datasets")
 table

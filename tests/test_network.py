@@ -44,30 +44,28 @@ def test_gradients_match_finite_differences(transfer, masked):
         for layer, w in enumerate(net.weights):
             net.remove_synapses(layer, rng.random(w.shape) < 0.4)
     dW, db = net.gradients(X, y)
-    eps = 1e-6
-    for layer in range(net.n_layers):
-        num = np.zeros_like(net.weights[layer])
+
+    def numeric(param, live):
+        """Central differences of the summed cost for every live entry of ``param``."""
+        eps = 1e-6
+        num = np.zeros_like(param)
         for idx in np.ndindex(num.shape):
-            if not net.masks[layer][idx]:
+            if not live[idx]:
                 continue
-            w0 = net.weights[layer][idx]
-            net.weights[layer][idx] = w0 + eps
+            p0 = param[idx]
+            param[idx] = p0 + eps
             cp = _sum_cost(net, X, T)
-            net.weights[layer][idx] = w0 - eps
+            param[idx] = p0 - eps
             cm = _sum_cost(net, X, T)
-            net.weights[layer][idx] = w0
+            param[idx] = p0
             num[idx] = (cp - cm) / (2 * eps)
+        return num
+
+    for layer in range(net.n_layers):
+        num = numeric(net.weights[layer], net.masks[layer])
         np.testing.assert_allclose(dW[layer], num, rtol=1e-5, atol=1e-8)
         assert np.all(dW[layer][~net.masks[layer]] == 0)
-        numb = np.zeros_like(net.biases[layer])
-        for j in range(numb.size):
-            b0 = net.biases[layer][j]
-            net.biases[layer][j] = b0 + eps
-            cp = _sum_cost(net, X, T)
-            net.biases[layer][j] = b0 - eps
-            cm = _sum_cost(net, X, T)
-            net.biases[layer][j] = b0
-            numb[j] = (cp - cm) / (2 * eps)
+        numb = numeric(net.biases[layer], np.ones(net.biases[layer].shape, dtype=bool))
         np.testing.assert_allclose(db[layer], numb, rtol=1e-5, atol=1e-8)
 
 

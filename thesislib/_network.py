@@ -15,7 +15,6 @@ Conventions (thesis section 3.2.2, transposed to "batches as rows"):
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import time
@@ -25,6 +24,8 @@ from pathlib import Path
 
 import numpy as np
 from scipy.special import expit
+
+from ._io import atomic_write
 
 __all__ = [
     "Transfer",
@@ -702,13 +703,7 @@ class FeedForwardNetwork:
             for i, a in enumerate(getattr(self, name)):
                 arrays[f"{name}_{i}"] = a
         arrays["input_indices"] = self.input_indices
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-        buf = io.BytesIO()
-        np.savez(buf, **arrays)
-        tmp.write_bytes(buf.getvalue())
-        os.replace(tmp, path)
-        return path
+        return atomic_write(path, lambda fh: np.savez(fh, **arrays))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> FeedForwardNetwork:

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import os
 import sys
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
@@ -29,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from . import config as _config
+from ._io import atomic_write, atomic_write_text
 from .features import feature_vectors, select_sensors
 from .terrains import TERRAIN_NAMES, TERRAIN_NOISE_LEVELS, check_terrain
 
@@ -41,6 +41,7 @@ __all__ = [
     "split_indices",
     "make_dataset",
     "build_dataset",
+    "build_datasets",
     "load_dataset",
     "dataset_table",
 ]
@@ -344,10 +345,8 @@ def _paths(
 
 
 def _save(ds: Dataset, npz: Path, meta: Path) -> None:
-    npz.parent.mkdir(parents=True, exist_ok=True)
-    tmp = npz.with_name(npz.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        np.savez(fh, **{k: getattr(ds, k) for k in _ARRAYS})
+    # arrays first: a json only ever describes a complete npz
+    atomic_write(npz, lambda fh: np.savez(fh, **{k: getattr(ds, k) for k in _ARRAYS}))
     info = {
         "format": "thesislib.dataset",
         "version": FORMAT_VERSION,
@@ -360,10 +359,7 @@ def _save(ds: Dataset, npz: Path, meta: Path) -> None:
         "sizes": ds.sizes(),
         "sha256": ds.sha256,
     }
-    tmpj = meta.with_name(meta.name + ".tmp")
-    tmpj.write_text(json.dumps(info, indent=1))
-    os.replace(tmp, npz)  # arrays first: a json only ever describes a complete npz
-    os.replace(tmpj, meta)
+    atomic_write_text(meta, json.dumps(info, indent=1))
 
 
 def load_dataset(path: str | Path, config: DatasetConfig | None = None) -> Dataset:
@@ -423,20 +419,12 @@ def load_dataset(path: str | Path, config: DatasetConfig | None = None) -> Datas
     )
 
 
-def _sweep_runs(terrain_noise: float, scale: str):
-    """Values and terrain indices of the stored sweep's runs at one terrain-noise level."""
-    from .simulation import load_sweep
-
-    sweep = load_sweep(scale)
-    sel = np.flatnonzero(np.isclose(sweep.terrain_noise, terrain_noise))
-    return sweep.values[sel], sweep.terrain[sel]
-
-
 def build_dataset(
     name: str | DatasetConfig,
     scale: str | None = None,
     cache: bool = True,
     root: str | Path | None = None,
+    sweep=None,
 ) -> Dataset:
     """Build (or load from the cache) a dataset of Table 4.5 or any :class:`DatasetConfig`.
 
@@ -451,19 +439,48 @@ def build_dataset(
         Read/write ``data/datasets/<scale>/``.
     root : path, optional
         Cache folder instead of ``data/datasets``.
+    sweep : thesislib.simulation.Sweep, optional
+        The stored sweep of ``scale``, already loaded (:func:`build_datasets` loads it once for
+        many datasets); default: loaded here, only on a cache miss.
     """
+    from .simulation import load_sweep, model_hash
+
     cfg = get_config(name) if isinstance(name, str) else name
-    from .simulation import model_hash
 
     sc = _config.get_scale(scale)
     npz, meta = _paths(cfg, sc.name, Path(root) if root else None, source=model_hash())
     if cache and npz.is_file() and meta.is_file():
         return load_dataset(npz, cfg)
-    values, terrain = _sweep_runs(cfg.terrain_noise, sc.name)
-    ds = make_dataset(values, terrain, cfg, scale=sc.name)
+    sweep = load_sweep(sc.name) if sweep is None else sweep
+    sel = np.flatnonzero(np.isclose(sweep.terrain_noise, cfg.terrain_noise))
+    ds = make_dataset(sweep.values[sel], sweep.terrain[sel], cfg, scale=sc.name)
     if cache:
         _save(ds, npz, meta)
     return ds
+
+
+def build_datasets(
+    names: Sequence[str | DatasetConfig] | None = None,
+    scale: str | None = None,
+    progress: bool = True,
+    sweep=None,
+) -> list[Dataset]:
+    """:func:`build_dataset` for many datasets (default: all of Table 4.5), reading the stored
+    sweep at most once, at the first dataset not in the cache (or using ``sweep``, if given)."""
+    from tqdm.auto import tqdm
+
+    from .simulation import load_sweep, model_hash
+
+    sc = _config.get_scale(scale)
+    source = model_hash()
+    built = []
+    for name in tqdm(list(names or TABLE_4_5), desc="datasets", disable=not progress):
+        cfg = get_config(name) if isinstance(name, str) else name
+        npz, meta = _paths(cfg, sc.name, None, source=source)
+        if sweep is None and not (npz.is_file() and meta.is_file()):
+            sweep = load_sweep(sc.name)
+        built.append(build_dataset(cfg, scale=sc.name, sweep=sweep))
+    return built
 
 
 def dataset_table(datasets: Sequence[Dataset]):
@@ -496,9 +513,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("names", nargs="*", default=list(TABLE_4_5))
     parser.add_argument("--scale", default=None, help="quick or full (default: $SCALE)")
     args = parser.parse_args(argv)
-    from tqdm.auto import tqdm
-
-    built = [build_dataset(n, scale=args.scale) for n in tqdm(args.names, desc="datasets")]
+    built = build_datasets(args.names, scale=args.scale)
     print(dataset_table(built).to_string())
     return 0
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import matplotlib
@@ -11,6 +10,7 @@ matplotlib.use("Agg")  # headless: notebooks run under nbclient in CI
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from ._io import atomic_write, atomic_write_text  # noqa: E402
 from .config import FIGURES_DIR  # noqa: E402
 
 __all__ = ["setup_style", "save_figure", "save_table"]
@@ -41,10 +41,7 @@ def _target(name: str, suffix: str) -> Path:
 def save_figure(fig, name: str) -> Path:
     """Write ``fig`` to ``figures/<name>`` (PNG unless ``name`` has a suffix), atomically."""
     path = _target(name, ".png")
-    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
-    fig.savefig(tmp)
-    os.replace(tmp, path)
-    return path
+    return atomic_write(path, lambda fh: fig.savefig(fh, format=path.suffix[1:]))
 
 
 def save_table(df: pd.DataFrame, name: str, floatfmt: str = ".3f") -> tuple[Path, Path]:
@@ -52,11 +49,6 @@ def save_table(df: pd.DataFrame, name: str, floatfmt: str = ".3f") -> tuple[Path
     base = name.removesuffix(".csv").removesuffix(".md")
     csv = _target(base, ".csv")
     md = _target(base, ".md")
-    for path, text in (
-        (csv, df.to_csv()),
-        (md, df.to_markdown(floatfmt=floatfmt) + "\n"),
-    ):
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)
+    atomic_write_text(csv, df.to_csv())
+    atomic_write_text(md, df.to_markdown(floatfmt=floatfmt) + "\n")
     return csv, md

@@ -47,7 +47,6 @@ import inspect
 import json
 import math
 import numbers
-import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -55,6 +54,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from ._io import atomic_write
 
 __all__ = [
     "CRITERIA",
@@ -1306,11 +1307,7 @@ def save_result(result: PruningResult, path: str | Path) -> Path:
     arrays = {"meta": np.array(json.dumps(meta))}
     arrays.update(_net_arrays("final", result.network))
     arrays.update(_net_arrays("initial", result.initial_network))
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    with open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **arrays)
-    os.replace(tmp, path)
-    return path
+    return atomic_write(path, lambda fh: np.savez_compressed(fh, **arrays))
 
 
 def load_result(path: str | Path) -> PruningResult:

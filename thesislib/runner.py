@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ._io import atomic_write_text
 from .config import BUILD_DIR
 
 __all__ = ["NotebookError", "run_notebook", "main"]
@@ -128,9 +129,7 @@ def run_notebook(
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
-        tmp = executed.with_suffix(".ipynb.tmp")
-        nbformat.write(nb, tmp)
-        tmp.replace(executed)
+        atomic_write_text(executed, nbformat.writes(nb))
     return RunResult(path, executed, time.perf_counter() - t0)
 
 

@@ -98,7 +98,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
-from ._io import sha256_file
+from ._io import atomic_write, atomic_write_text, sha256_file
 from .config import DATA_DIR, Scale, get_scale
 from .cpg import TABLE_4_2, CPGParams, cpg_outputs, cpg_period, motor_to_angle, tripod_commands
 from .features import SENSOR_NAMES as _FEATURE_SENSOR_NAMES
@@ -910,21 +910,8 @@ def _versions() -> dict[str, str]:
     }
 
 
-def _atomic_write_bytes(path: Path, writer) -> None:
-    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
-    try:
-        with open(tmp, "wb") as fh:
-            writer(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def _write_json(path: Path, obj: dict) -> None:
-    _atomic_write_bytes(path, lambda fh: fh.write(json.dumps(obj, indent=1).encode()))
+    atomic_write_text(path, json.dumps(obj, indent=1))
 
 
 def _read_chunk_meta(path: Path) -> dict:
@@ -1075,7 +1062,7 @@ def generate_sweep(
         for t, std, name in todo:
             arrays, meta = _simulate_chunk(t, std, n_runs, seed, runner, bar)
             npz = folder / f"{name}.npz"
-            _atomic_write_bytes(npz, lambda fh, a=arrays: np.savez(fh, **a))
+            atomic_write(npz, lambda fh, a=arrays: np.savez(fh, **a))
             meta["npz_sha256"] = sha256_file(npz)
             _write_json(folder / f"{name}.json", meta)
     finally:
