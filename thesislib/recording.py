@@ -138,10 +138,9 @@ def network_lines(network, max_radius: float = 0.04, max_lines: int = 20000):
     ``max_lines`` live synapses the largest ones are kept (drawing 10^4+ lines is unreadable).
     """
     pos = network_layout(network.structure)
-    alive = getattr(network, "_alive", None)
-    live_neurons = (
-        alive() if callable(alive) else [np.ones(n, dtype=bool) for n in network.structure]
-    )
+    live_neurons = [np.ones(n, dtype=bool) for n in network.structure]
+    for layer, dead in enumerate(network.dead_neurons()):
+        live_neurons[layer][dead] = False
     segs, cols, w_abs = [], [], []
     for layer, (w, m) in enumerate(zip(network.weights, network.masks, strict=True)):
         i, j = np.nonzero(m)
