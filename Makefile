@@ -1,5 +1,7 @@
 # Two commands for a reader: `make figures` (main job, full thesis scale) and `make test`.
-# Every target depends on the environment stamp, so a fresh clone needs nothing else.
+# Every target depends on the environment stamp, so a fresh clone needs nothing else. pip and uv
+# read their own configuration (PIP_INDEX_URL, UV_INDEX_URL, uv.toml): a company mirror works.
+# MNIST is read from $THESIS_MNIST_DIR, else data/mnist/ (`make figures` downloads it there).
 SHELL := /bin/bash
 PYTHON ?= python3.11
 SCALE ?= full
@@ -9,7 +11,6 @@ UV := $(VENV)/bin/uv
 UV_VERSION := 0.13.14
 STAMP := $(VENV)/.stamp
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
-export THESIS_MNIST_DIR ?= $(firstword $(wildcard $(CURDIR)/../shared/data/mnist /work/shared/data/mnist) $(CURDIR)/data/mnist)
 export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
@@ -22,7 +23,7 @@ $(STAMP): environment.lock pyproject.toml
 	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found (Python 3.11 is required)"; exit 1; }
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --disable-pip-version-check "uv==$(UV_VERSION)"
-	$(UV) pip sync --quiet --python $(PY) --require-hashes --index-url https://pypi.org/simple environment.lock
+	$(UV) pip sync --quiet --python $(PY) --require-hashes environment.lock
 	$(UV) pip install --quiet --python $(PY) --no-deps -e .
 	$(PY) -m ipykernel install --sys-prefix --name python3 >/dev/null
 	touch $(STAMP)
@@ -35,21 +36,22 @@ test: lint
 	SCALE=quick $(PY) -m pytest -q
 
 figures: $(STAMP)
+	$(PY) -m thesislib.xor_mnist --download
 	SCALE=$(SCALE) $(PY) -m thesislib.runner $(NOTEBOOKS)
 
 data: $(STAMP)
-	SCALE=$(SCALE) $(PY) -m thesislib.simulation
-	SCALE=$(SCALE) $(PY) -m thesislib.datasets
+	SCALE=$(SCALE) $(PY) -m thesislib.sim
+	SCALE=$(SCALE) $(PY) -m thesislib.features
 
 recordings: $(STAMP)
-	SCALE=$(SCALE) $(PY) -m thesislib.recording
+	SCALE=$(SCALE) $(PY) -m thesislib.viz.recording
 
 bench: $(STAMP)
 	@fail=0; for b in bench/*.py; do echo "== $$b"; $(PY) $$b || { echo "!! $$b missed a target"; fail=1; }; done; exit $$fail
 
 lock: $(STAMP)
 	$(UV) pip compile pyproject.toml --extra test --generate-hashes --python-version 3.11 \
-		--index-url https://pypi.org/simple -o environment.lock
+		-o environment.lock
 
 clean:
 	rm -rf build .pytest_cache .ruff_cache

@@ -16,7 +16,6 @@ a few repetitions and the ratios; exits 1 when a target is missed.
 from __future__ import annotations
 
 import sys
-import time
 import warnings
 
 import numpy as np
@@ -24,21 +23,13 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.neural_network import MLPClassifier
 from threadpoolctl import threadpool_limits
 
-from thesislib.data import load_mnist
-from thesislib.network import FeedForwardNetwork
+from thesislib.experiments.timing import median_time
+from thesislib.nn import FeedForwardNetwork
+from thesislib.xor_mnist import load_mnist
 
 STRUCTURE = [784, 15, 10]
 LR = 0.03
 REPEATS = 3
-
-
-def _median_time(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def main() -> int:
@@ -50,7 +41,7 @@ def main() -> int:
         net.fit(X_tr, y_tr, epochs=REPEATS, learning_rate=LR, monitor=False)
         kitt_dense = float(np.median([h["seconds"] for h in net.history]))
         # wall time of a whole fit(epochs=1) call, validation included, for reference
-        kitt_call = _median_time(
+        kitt_call = median_time(
             lambda: net.fit(X_tr, y_tr, epochs=1, learning_rate=LR, monitor=False), REPEATS
         )
 
@@ -69,7 +60,7 @@ def main() -> int:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             mlp.partial_fit(X_tr[:10], y_tr[:10], classes=classes)
-            sk_epoch = _median_time(lambda: mlp.partial_fit(X_tr, y_tr), REPEATS)
+            sk_epoch = median_time(lambda: mlp.partial_fit(X_tr, y_tr), REPEATS)
 
         # -- 2. half of the synapses removed (random, seeded)
         half = FeedForwardNetwork(STRUCTURE, seed=0)
@@ -96,9 +87,9 @@ def main() -> int:
         X_small = np.ascontiguousarray(X_te[:, small.input_indices])
         assert np.array_equal(small.predict(X_small), pruned.predict(X_te))
         reps = 15
-        dense_pred = _median_time(lambda: trained.predict(X_te), reps)
-        small_pred = _median_time(lambda: small.predict(X_small), reps)
-        small_pred_full = _median_time(lambda: small.predict(X_te), reps)
+        dense_pred = median_time(lambda: trained.predict(X_te), reps)
+        small_pred = median_time(lambda: small.predict(X_small), reps)
+        small_pred_full = median_time(lambda: small.predict(X_te), reps)
 
     r1 = kitt_dense / sk_epoch
     r2 = kitt_half / kitt_dense

@@ -23,8 +23,8 @@ import time
 from threadpoolctl import threadpool_limits
 
 from thesislib import pruning
-from thesislib.data import load_mnist, make_xor, train_val_test_split
 from thesislib.pruning import MNIST_PROTOCOL, XOR_PROTOCOL
+from thesislib.xor_mnist import load_mnist, make_xor, train_val_test_split
 
 MNIST_TARGET_S = 180.0
 MNIST_TARGET_SYNAPSES = 260
@@ -57,7 +57,8 @@ def main(argv=None) -> int:
             ok &= hit
             print(
                 f"XOR   seed {seed}: {secs:6.2f} s (target <= {XOR_TARGET_S:.0f} s, ratio "
-                f"{secs / XOR_TARGET_S:.3f}); {res.structure}, 300 -> {res.n_synapses} synapses "
+                f"{secs / XOR_TARGET_S:.3f}); {res.structure}, {XOR_PROTOCOL.dense_synapses} -> "
+                f"{res.n_synapses} synapses "
                 f"(target <= [2, {XOR_TARGET_HIDDEN}, 1]), {len(res.history) - 1} steps, val "
                 f"{res.validation_accuracy:.4f}, test {res.test_accuracy:.4f}  "
                 f"{'OK' if hit else 'MISS'}"
@@ -84,7 +85,8 @@ def main(argv=None) -> int:
             print(
                 f"MNIST seed {seed} ({args.criterion}): {secs:6.1f} s (target <= "
                 f"{MNIST_TARGET_S:.0f} s, ratio {secs / MNIST_TARGET_S:.3f}; "
-                f"{secs / epoch_s:.0f} dense-epoch equivalents); {res.structure}, 11910 -> "
+                f"{secs / epoch_s:.0f} dense-epoch equivalents); {res.structure}, "
+                f"{MNIST_PROTOCOL.dense_synapses} -> "
                 f"{res.n_synapses} synapses (target <= {MNIST_TARGET_SYNAPSES}), "
                 f"{len(h) - 1} steps, {int(h['epochs to retrain'].sum())} retraining epochs, "
                 f"val {res.validation_accuracy:.4f} (required "

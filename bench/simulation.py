@@ -1,10 +1,10 @@
 """Benchmark: the sweep generator against a bare ``mujoco.rollout`` of the same model and steps.
 
-The peer (the limit) is ``mujoco.rollout`` alone on the very models (terrain parameters set),
-initial states and controls of the generator's runs (1000 steps of 0.01 s each), same threads,
-everything prepared outside its timing: no seeding, parameter setting, control preparation,
-failure checks or sampling. The generator is
-``thesislib.simulation.simulate`` (what ``generate_sweep`` calls per chunk) on a mix of terrains.
+The peer (the limit) is ``mujoco.rollout`` alone (``thesislib.sim.Runner.rollout``) on the very
+models (terrain parameters set), initial states and controls of the generator's runs (1000 steps
+of 0.01 s each), same threads, everything prepared outside its timing (``Runner.prepare``): no
+seeding, parameter setting, control preparation, failure checks or sampling. The generator is
+``thesislib.sim.simulate`` (what ``generate_sweep`` calls per chunk) on a mix of terrains.
 Prints runs/s of both, the overhead ratio (target <= 1.2) and the projected full-sweep time
 (14 x 6 x 500 = 42,000 runs; target <= 15 min on a 2-core machine).
 
@@ -14,53 +14,27 @@ Prints runs/s of both, the overhead ratio (target <= 1.2) and the projected full
 from __future__ import annotations
 
 import argparse
-import copy
 import os
 import time
 
-import mujoco
-import numpy as np
-from mujoco import rollout as mj_rollout
-
-from thesislib import simulation as sim
+from thesislib import sim
 
 TERRAINS = ("concrete", "rock", "foam", "ice", "grass", "swamp", "sand")
 
 
 def bare_rollout(n_runs: int, nthread: int) -> float:
-    """Time only ``mujoco.rollout`` on the very models, initial states and controls the
-    generator uses (all prepared outside the timing)."""
-    base = sim._base()
+    """Time only ``mujoco.rollout`` (:meth:`Runner.rollout`) on the very models, initial states
+    and controls the generator uses (:meth:`Runner.prepare`, outside the timing)."""
     per = n_runs // len(TERRAINS)
-    datas = [mujoco.MjData(base.model) for _ in range(nthread)]
-    pool = mj_rollout.Rollout(nthread=nthread) if nthread > 1 else None
     total = 0.0
-    for t in TERRAINS:
-        seeds = sim.run_seeds(t, 0.05, per, 123)
-        opts = sim.RunOptions()
-        draws = [sim._draw(t, 0.05, int(x), opts, base) for x in seeds]
-        phys = sim.terrain_physics(np.stack([d["features"] for d in draws]))
-        models = [copy.copy(base.model) for _ in range(per)]
-        init = np.empty((per, base.nstate))
-        runner = sim._Runner(base, 1, 1)
-        for i, (m, d) in enumerate(zip(models, draws, strict=True)):
-            m.geom_friction[base.floor, 0] = phys["friction"][i]
-            m.geom_solref[base.floor] = (phys["timeconst"][i], phys["dampratio"][i])
-            amp = float(phys["amplitude"][i])
-            m.hfield_data[:] = base.fields[d["field"]].reshape(-1) * (amp / base.elevation)
-            init[i] = runner._initial_state(d, base.fields[d["field"]], amp)
-        ctrl = sim._targets(sim._commands(opts.cpg, 0)[None], base)
-        state = np.empty((per, sim.N_STEPS, base.nstate))
-        sens = np.empty((per, sim.N_STEPS, base.model.nsensordata))
-        kw = dict(state=state, sensordata=sens, nstep=sim.N_STEPS)
-        t0 = time.perf_counter()
-        if pool is None:
-            mj_rollout.rollout(models, datas, init, ctrl, **kw)
-        else:
-            pool.rollout(models, datas, init, ctrl, **kw)
-        total += time.perf_counter() - t0
-    if pool is not None:
-        pool.close()
+    with sim.Runner(per, nthread) as runner:
+        for t in TERRAINS:
+            seeds = sim.run_seeds(t, 0.05, per, 123)
+            draws, _, phys = sim.draw_runs(t, seeds, 0.05)
+            batch = runner.prepare(draws, phys)
+            t0 = time.perf_counter()
+            runner.rollout(batch)
+            total += time.perf_counter() - t0
     return total
 
 
@@ -78,8 +52,7 @@ def main():
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     args = ap.parse_args()
     n = args.runs - args.runs % len(TERRAINS)
-    sim._base()  # compile once, outside the timings
-    generator(len(TERRAINS), args.threads)  # warm-up
+    generator(len(TERRAINS), args.threads)  # warm-up (compiles the model once)
     # interleave to share the machine's load between both fairly
     g1 = generator(n // 2, args.threads)
     b1 = bare_rollout(n // 2, args.threads)

@@ -14,7 +14,7 @@ import seaborn as sns
 
 from thesislib import terrains
 from thesislib.config import get_scale
-from thesislib.plotting import save_figure, save_table, setup_style
+from thesislib.viz.style import save_figure, save_table, setup_style
 
 setup_style()
 scale = get_scale()

@@ -2,7 +2,7 @@
 # # 02 Sensor data: AMOS II walking a CPG tripod gait on 14 terrains (thesis 4.2-4.4, A4)
 #
 # The thesis simulated AMOS II in lpzrobots/ODE; here MuJoCo runs the same protocol
-# (`thesislib.simulation`): 10 s of walking from a random start pose, 10 Hz samples of the 24
+# (`thesislib.sim`): 10 s of walking from a random start pose, 10 Hz samples of the 24
 # sensors of Table 4.1, the CPG of Table 4.2 always starting from its fixed initial state, and
 # the terrain noise of Eq 4.3-4.5 at the six levels of Table 4.5. Every figure reads the stored
 # sweep of the current scale (generated first if missing).
@@ -12,11 +12,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from thesislib import simulation as sim
+from thesislib import sim
 from thesislib.config import get_scale
-from thesislib.cpg import cpg_outputs, tripod_commands
-from thesislib.plotting import save_figure, save_table, setup_style
+from thesislib.robot.cpg import cpg_outputs, tripod_commands
 from thesislib.terrains import FEATURE_NAMES, TERRAIN_NAMES, TERRAIN_NOISE_LEVELS, terrain_features
+from thesislib.viz.style import save_figure, save_table, setup_style
 
 setup_style()
 scale = get_scale()
@@ -79,7 +79,7 @@ save_figure(fig, "fig4.7_cpg_gait_diagram")
 
 
 # %%
-def terrains_figure(sensor, number, title):
+def terrains_figure(sensor, title):
     fig, axes = plt.subplots(7, 2, figsize=(11, 12), sharex=True, sharey=True)
     j = sim.SENSOR_NAMES.index(sensor)
     for ax, t in zip(axes.T.ravel(), TERRAIN_NAMES, strict=True):
@@ -89,13 +89,17 @@ def terrains_figure(sensor, number, title):
         ax.set_xlabel("timestep (10 Hz)")
     fig.suptitle(f"{title} ({sensor}), 14 terrains, no terrain noise, one run each")
     fig.tight_layout()
-    save_figure(fig, f"fig{number}_{sensor}_terrains")
+    return fig
 
 
-terrains_figure("ATRf", "4.10", "Thoraco-coxal angle, right front leg")
-terrains_figure("ACRm", "4.11", "Coxa-trochanteral angle, right middle leg")
-terrains_figure("AFRh", "4.12", "Femur-tibia angle, right hind leg")
-terrains_figure("FRf", "4.13", "Foot contact, right front leg")
+save_figure(
+    terrains_figure("ATRf", "Thoraco-coxal angle, right front leg"), "fig4.10_ATRf_terrains"
+)
+save_figure(
+    terrains_figure("ACRm", "Coxa-trochanteral angle, right middle leg"), "fig4.11_ACRm_terrains"
+)
+save_figure(terrains_figure("AFRh", "Femur-tibia angle, right hind leg"), "fig4.12_AFRh_terrains")
+save_figure(terrains_figure("FRf", "Foot contact, right front leg"), "fig4.13_FRf_terrains")
 
 # %% [markdown]
 # ## Appendix A4.1 (Figs A4.1-A4.12): all 24 sensors, 14 terrains overlaid
@@ -103,13 +107,24 @@ terrains_figure("FRf", "4.13", "Foot contact, right front leg")
 # per terrain without terrain noise. The curves overlap where a terrain does not matter.
 
 # %%
-groups = [(jt, pos) for pos in ("f", "m", "h") for jt in ("T", "C", "F")] + [
-    ("foot", pos) for pos in ("f", "m", "h")
+groups = [  # (file name, joint type, leg position)
+    ("figA4.1_Tjoints_front", "T", "f"),
+    ("figA4.2_Cjoints_front", "C", "f"),
+    ("figA4.3_Fjoints_front", "F", "f"),
+    ("figA4.4_Tjoints_middle", "T", "m"),
+    ("figA4.5_Cjoints_middle", "C", "m"),
+    ("figA4.6_Fjoints_middle", "F", "m"),
+    ("figA4.7_Tjoints_hind", "T", "h"),
+    ("figA4.8_Cjoints_hind", "C", "h"),
+    ("figA4.9_Fjoints_hind", "F", "h"),
+    ("figA4.10_foot_front", "foot", "f"),
+    ("figA4.11_foot_middle", "foot", "m"),
+    ("figA4.12_foot_hind", "foot", "h"),
 ]
 labels = {"T": "Thoraco (TC)", "C": "Coxa (CTr)", "F": "Femur (FTi)", "foot": "Foot contact"}
 legname = {"f": "front", "m": "middle", "h": "hind"}
 colors = plt.cm.tab20(np.linspace(0, 1, 14))
-for n, (jt, pos) in enumerate(groups, start=1):
+for n, (fname, jt, pos) in enumerate(groups, start=1):
     names = [f"F{s}{pos}" if jt == "foot" else f"A{jt}{s}{pos}" for s in ("R", "L")]
     fig, axes = plt.subplots(1, 2, figsize=(12, 3.6), sharey=True)
     for ax, name in zip(axes, names, strict=True):
@@ -121,7 +136,7 @@ for n, (jt, pos) in enumerate(groups, start=1):
     axes[0].set_ylabel("fraction of weight" if jt == "foot" else "angle (rad)")
     axes[1].legend(bbox_to_anchor=(1.01, 1), loc="upper left", fontsize=7)
     fig.suptitle(f"Fig A4.{n}: {labels[jt]} sensors on the {legname[pos]} legs")
-    save_figure(fig, f"figA4.{n}_{'foot' if jt == 'foot' else jt + 'joints'}_{legname[pos]}")
+    save_figure(fig, fname)
     plt.close(fig)
 
 # %% [markdown]

@@ -12,11 +12,11 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-from thesislib import datasets, features
+from thesislib import features
 from thesislib.config import get_scale
-from thesislib.plotting import save_figure, save_table, setup_style
-from thesislib.simulation import load_sweep
+from thesislib.sim import load_sweep
 from thesislib.terrains import TERRAIN_NAMES
+from thesislib.viz.style import save_figure, save_table, setup_style
 
 setup_style()
 scale = get_scale()
@@ -62,7 +62,7 @@ save_figure(fig, "fig4.15_feature_vector_raw")
 
 # %% [markdown]
 # ## Fig 4.16: normalised feature vectors (Eq 4.6, 4.7)
-# The angle ranges are the simulated joints' limits (`thesislib.simulation.SENSOR_RANGES`), so
+# The angle ranges are the simulated joints' limits (`thesislib.robot.sensors.SENSOR_RANGES`), so
 # the tripod gait, which uses only part of each joint's range, sits in the middle of [0, 1].
 # The number of clipped values tells whether a range is too narrow.
 
@@ -84,9 +84,12 @@ save_figure(fig, "fig4.16_feature_vector_normalised")
 # sensors (Fig A4.16); the red line is the sample without noise.
 
 # %%
-levels = sorted({c.signal_noise for c in datasets.TABLE_4_5.values()} - {0.0})
+levels = sorted({c.signal_noise for c in features.TABLE_4_5.values()} - {0.0})
 sample = first_run("concrete")
-for fig_id, group in (("fig4.17", "angle"), ("figA4.16", "foot")):
+for fname, fig_id, group in (
+    ("fig4.17_signal_noise_angle", "Fig 4.17", "angle"),
+    ("figA4.16_signal_noise_foot", "Fig A4.16", "foot"),
+):
     fig, axes = plt.subplots(
         len(levels), 1, figsize=(14, 2.0 * len(levels)), sharex=True, sharey=True
     )
@@ -100,10 +103,8 @@ for fig_id, group in (("fig4.17", "angle"), ("figA4.16", "foot")):
         ax.set_ylim(-0.02, 1.02)
         ax.legend(loc="upper right", fontsize=8, ncols=2)
     sensor_axis(axes[-1], clean.sensor_names, TIMESTEPS)
-    fig.suptitle(
-        f"{fig_id.replace('fig', 'Fig ')}: signal noise on one sample, concrete, {group} sensors"
-    )
-    save_figure(fig, f"{fig_id}_signal_noise_{group}")
+    fig.suptitle(f"{fig_id}: signal noise on one sample, concrete, {group} sensors")
+    save_figure(fig, fname)
 
 # %% [markdown]
 # ## Table 4.5: the 15 datasets
@@ -112,8 +113,8 @@ for fig_id, group in (("fig4.17", "angle"), ("figA4.16", "foot")):
 # `data/datasets/` with a content hash.
 
 # %%
-built = datasets.build_datasets(scale=scale.name, progress=False, sweep=sweep)
-table = datasets.dataset_table(built)
+built = features.build_datasets(scale=scale.name, progress=False, sweep=sweep)
+table = features.dataset_table(built)
 save_table(table, "table4.5_datasets")
 table
 

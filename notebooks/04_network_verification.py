@@ -28,11 +28,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from thesislib._verification import MNIST_SETTINGS, XOR_SETTINGS, verification_run
 from thesislib.config import get_scale
-from thesislib.data import make_xor
-from thesislib.network import TRANSFERS
-from thesislib.plotting import save_figure, save_table, setup_style
+from thesislib.experiments.verification import (
+    MNIST_SETTINGS,
+    XOR_SETTINGS,
+    table_5_1,
+    verification_run,
+)
+from thesislib.nn import TRANSFERS
+from thesislib.viz.style import save_figure, save_table, setup_style
+from thesislib.xor_mnist import make_xor
 
 setup_style()
 scale = get_scale()
@@ -115,11 +120,7 @@ final.groupby(["dataset", "net"])["val_accuracy"].agg(["mean", "std", "min", "ma
 # Mean over the observations (thesis: kitt 0.92 average, sknn 0.93).
 
 # %%
-table = mnist_f1.groupby(["net", "class"])["f1"].mean().unstack("class")
-table.columns = [str(c) for c in table.columns]
-table["avg"] = table.mean(axis=1)
-table = table.round(2)
-table.index.name = "net"
+table = table_5_1(mnist_f1)
 save_table(table, "table5.1_f1_mnist", floatfmt=".2f")
 table
 

@@ -12,15 +12,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from thesislib.config import get_scale
-from thesislib.plotting import save_figure, setup_style
-from thesislib.recording import (
+from thesislib.sim import SENSOR_NAMES
+from thesislib.viz.recording import (
     RECORDINGS_DIR,
     logged,
     read_rrd,
     record_gait,
     record_xor_views,
 )
-from thesislib.simulation import SENSOR_NAMES
+from thesislib.viz.style import save_figure, setup_style
 
 setup_style()
 scale = get_scale()
@@ -33,7 +33,7 @@ print(f"scale {scale.name}; recordings go to {RECORDINGS_DIR}")
 
 # %%
 TERRAIN = "gravel"
-gait_path = RECORDINGS_DIR / f"gait_{TERRAIN}.rrd"
+gait_path = RECORDINGS_DIR / "gait_gravel.rrd"
 values = record_gait(TERRAIN, gait_path, seed=0)
 rec = read_rrd(gait_path)
 print(f"{gait_path.name}: {len(rec)} entities, {gait_path.stat().st_size / 1e6:.1f} MB")

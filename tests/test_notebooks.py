@@ -43,3 +43,40 @@ def test_notebooks_have_no_install_cells():
         text = path.read_text()
         assert "pip install" not in text and "!pip" not in text, path.name
     assert os.environ.get("SCALE", "quick") in {"quick", "full"}
+
+
+def test_runner_reports_cell_timeout(tmp_path):
+    nb = tmp_path / "98_slow.py"
+    nb.write_text("# %%\nx = 1\n\n# %%\nimport time\ntime.sleep(30)\n")
+    with pytest.raises(NotebookError, match=r"98_slow.py: cell 1 ran past the timeout of 2 s"):
+        run_notebook(nb, out_dir=tmp_path / "build", timeout=2)
+
+
+def test_runner_reports_dead_kernel(tmp_path):
+    nb = tmp_path / "97_dies.py"
+    nb.write_text("# %%\nx = 1\n\n# %%\nimport os\nos._exit(1)\n")
+    with pytest.raises(NotebookError, match=r"97_dies.py: the kernel died while running cell 1"):
+        run_notebook(nb, out_dir=tmp_path / "build", timeout=60)
+
+
+def test_runner_kernel_uses_ipc_not_tcp(tmp_path, capfd):
+    nb = tmp_path / "96_ok.py"
+    nb.write_text("# %%\nprint('hi')\n")
+    run_notebook(nb, out_dir=tmp_path / "build", timeout=60)
+    assert "over TCP" not in capfd.readouterr().err
+
+
+def test_runner_shuts_its_kernel_down(tmp_path):
+    nb = tmp_path / "95_pid.py"
+    nb.write_text("# %%\nimport os\nprint(os.getpid())\n")
+    res = run_notebook(nb, out_dir=tmp_path / "build", timeout=60)
+    import nbformat
+
+    pid = int(nbformat.read(res.executed, as_version=4).cells[0].outputs[0]["text"])
+    for _ in range(50):
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return
+        __import__("time").sleep(0.1)
+    raise AssertionError(f"kernel {pid} still runs after the notebook finished")

@@ -12,19 +12,61 @@ import os
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
-__all__ = ["Scale", "SCALES", "get_scale", "ROOT", "DATA_DIR", "FIGURES_DIR", "BUILD_DIR"]
+__all__ = [
+    "Scale",
+    "SCALES",
+    "get_scale",
+    "ROOT",
+    "data_dir",
+    "figures_dir",
+    "recordings_dir",
+    "build_dir",
+]
 
 ROOT = Path(__file__).resolve().parent.parent
 """Repository root (the folder holding ``pyproject.toml``)."""
 
-DATA_DIR = Path(os.environ.get("THESIS_DATA_DIR", ROOT / "data"))
-"""Generated caches (git-ignored except its README)."""
+# Folders are read from the environment when called, never frozen at import, so a notebook, a
+# test or a user can point them elsewhere at any time.
+_FOLDERS = {
+    "DATA_DIR": ("THESIS_DATA_DIR", "data"),
+    "FIGURES_DIR": ("THESIS_FIGURES_DIR", "figures"),
+    "RECORDINGS_DIR": ("THESIS_RECORDINGS_DIR", "recordings"),
+    "BUILD_DIR": ("THESIS_BUILD_DIR", "build"),
+}
 
-FIGURES_DIR = Path(os.environ.get("THESIS_FIGURES_DIR", ROOT / "figures"))
-"""Every figure and table the notebooks write."""
 
-BUILD_DIR = ROOT / "build"
-"""Executed notebook copies."""
+def _folder(key: str) -> Path:
+    env, default = _FOLDERS[key]
+    value = os.environ.get(env, "").strip()
+    return Path(value) if value else ROOT / default
+
+
+def data_dir() -> Path:
+    """Generated caches: ``$THESIS_DATA_DIR``, else ``<repo>/data`` (git-ignored)."""
+    return _folder("DATA_DIR")
+
+
+def figures_dir() -> Path:
+    """Every figure and table the notebooks write: ``$THESIS_FIGURES_DIR``, else ``figures/``."""
+    return _folder("FIGURES_DIR")
+
+
+def recordings_dir() -> Path:
+    """rerun recordings: ``$THESIS_RECORDINGS_DIR``, else ``recordings/`` (git-ignored)."""
+    return _folder("RECORDINGS_DIR")
+
+
+def build_dir() -> Path:
+    """Executed notebook copies: ``$THESIS_BUILD_DIR``, else ``build/``."""
+    return _folder("BUILD_DIR")
+
+
+def __getattr__(name: str) -> Path:
+    # ``config.DATA_DIR`` and friends, read when accessed (PEP 562)
+    if name in _FOLDERS:
+        return _folder(name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -37,7 +79,7 @@ class Scale:
         ``"quick"`` or ``"full"``.
     runs_per_terrain : int
         Simulated runs per terrain and terrain-noise level in the stored sensor-data sweep
-        (``thesislib.simulation``; thesis: 500, section 4.6, Fig A2.4); also the most samples
+        (``thesislib.sim``; thesis: 500, section 4.6, Fig A2.4); also the most samples
         per terrain a dataset can have.
     observations : int
         Repetitions of each stochastic experiment for mean +- std plots (thesis: 10).

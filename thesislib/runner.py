@@ -4,7 +4,9 @@ Notebooks are committed as jupytext *percent* scripts (``notebooks/NN_name.py``)
 with ``# %%`` cell markers, so diffs stay readable and no stale output is ever committed. This
 runner reads each one, executes it with nbclient in the ``notebooks/`` folder (so relative paths
 work), with a timeout per cell, and writes the executed copy to ``build/notebooks/NN_name.ipynb``
-(never over the source). A failing cell is reported with its source and traceback.
+(never over the source). A failing cell, a cell that runs past its timeout and a kernel that
+dies are each reported with the notebook, the cell's number and its source (and the traceback
+where there is one). The kernel talks to the runner over local IPC sockets, not TCP.
 
 Command line::
 
@@ -16,13 +18,15 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import shutil
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from ._io import atomic_write_text
-from .config import BUILD_DIR
+from .config import build_dir
+from .store import atomic_write_text
 
 __all__ = ["NotebookError", "run_notebook", "main"]
 
@@ -81,12 +85,13 @@ def run_notebook(
     """
     import nbformat
     from nbclient import NotebookClient
-    from nbclient.exceptions import CellExecutionError
+    from nbclient.exceptions import CellExecutionError, CellTimeoutError, DeadKernelError
+    from traitlets.config import Config
 
     path = Path(path).resolve()
     if not path.is_file():
         raise FileNotFoundError(f"notebook not found: {path}")
-    out_dir = Path(out_dir) if out_dir is not None else BUILD_DIR / "notebooks"
+    out_dir = Path(out_dir) if out_dir is not None else build_dir() / "notebooks"
     out_dir.mkdir(parents=True, exist_ok=True)
     executed = out_dir / (path.stem + ".ipynb")
 
@@ -99,14 +104,38 @@ def run_notebook(
     old_env = {k: os.environ.get(k) for k in (env or {})}
     os.environ.update(env or {})  # the kernel inherits the environment of this process
     t0 = time.perf_counter()
+    # IPC sockets (files beside the connection file) instead of TCP ports on localhost
+    # (an absolute socket path: the kernel runs in the notebook's folder)
+    sockets = tempfile.mkdtemp(prefix="thesis-kernel-")
+    # (configured, not passed in: the client then owns the kernel and shuts it down)
+    ipc = Config({"KernelManager": {"transport": "ipc", "ip": f"{sockets}/k"}})
     client = NotebookClient(
         nb,
+        config=ipc,
         timeout=timeout,
         kernel_name=kernel_name,
         resources={"metadata": {"path": str(path.parent)}},
     )
+    current: dict = {}
+
+    def _on_cell_start(cell, cell_index):
+        current.update(cell=cell, index=cell_index)
+
+    client.on_cell_start = _on_cell_start
     try:
         client.execute()
+    except CellTimeoutError:
+        raise NotebookError(
+            f"{path.name}: cell {current.get('index')} ran past the timeout of {timeout} s per "
+            f"cell (raise it with --timeout)\n--- source ---\n"
+            f"{current.get('cell', {}).get('source', '<unknown cell>')}"
+        ) from None
+    except DeadKernelError as exc:
+        raise NotebookError(
+            f"{path.name}: the kernel died while running cell {current.get('index')} (out of "
+            f"memory, a crash in native code, or killed): {exc}\n--- source ---\n"
+            f"{current.get('cell', {}).get('source', '<unknown cell>')}"
+        ) from None
     except CellExecutionError as exc:
         failed = next(
             (
@@ -130,6 +159,7 @@ def run_notebook(
             else:
                 os.environ[k] = v
         atomic_write_text(executed, nbformat.writes(nb))
+        shutil.rmtree(sockets, ignore_errors=True)
     return RunResult(path, executed, time.perf_counter() - t0)
 
 

@@ -1,0 +1,139 @@
+"""The AMOS II MJCF model: geometry, limits, sensors, stability under noisy controls, walking."""
+
+import copy
+
+import mujoco
+import numpy as np
+import pytest
+
+from thesislib import sim
+from thesislib.robot import AMOS2_DIR, AMOS2_SCENE
+from thesislib.sim.batch import _draw
+from thesislib.sim.model import _base
+
+
+@pytest.fixture(scope="module")
+def model():
+    return sim.load_model(AMOS2_SCENE)
+
+
+def _body(m, name):
+    return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name)
+
+
+def test_mass_and_trunk(model):
+    assert model.body_subtreemass[_body(model, "trunk")] == pytest.approx(5.76, abs=0.03)
+    g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "trunk")
+    np.testing.assert_allclose(2 * model.geom_size[g], [0.43, 0.07, 0.065])
+
+
+def test_leg_spacing_and_segments(model):
+    x = {leg: model.body_pos[_body(model, f"coxa_{leg}")][0] for leg in ("rf", "rm", "rh")}
+    assert x["rf"] - x["rm"] == pytest.approx(0.15)
+    assert x["rm"] - x["rh"] == pytest.approx(0.19)
+    for seg, length in (("femur", 0.035), ("tibia", 0.06), ("foot", 0.115)):
+        assert abs(model.body_pos[_body(model, f"{seg}_lm")][1]) == pytest.approx(length)
+    foot = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "foot_lm")
+    assert model.geom_size[foot, 0] == pytest.approx(0.015)
+
+
+def test_joint_limits_and_actuators(model):
+    deg = np.rad2deg
+    for leg in ("rf", "rm", "rh", "lf", "lm", "lh"):
+        tc = model.joint(f"TC_{leg}").range
+        want = 60 if leg[1] == "m" else 70
+        np.testing.assert_allclose(deg(tc), [-want, want], atol=1e-4)
+        np.testing.assert_allclose(deg(model.joint(f"CTr_{leg}").range), [-75, 75], atol=1e-4)
+        np.testing.assert_allclose(deg(model.joint(f"FTi_{leg}").range), [20, 130], atol=1e-4)
+    assert model.nu == 18
+    np.testing.assert_allclose(model.actuator_forcerange, np.tile([-19.6, 19.6], (18, 1)))
+    # actuator ctrlrange = joint range (the joint-angle order of Table 4.1)
+    jnt = model.actuator_trnid[:, 0]
+    np.testing.assert_allclose(model.actuator_ctrlrange, model.jnt_range[jnt])
+
+
+def test_sensor_order_is_table_4_1(model):
+    names = [model.sensor(i).name for i in range(24)]
+    assert tuple(names) == sim.SENSOR_NAMES
+    assert names[:3] == ["ATRf", "ATRm", "ATRh"] and names[18:] == [
+        "FRf",
+        "FRm",
+        "FRh",
+        "FLf",
+        "FLm",
+        "FLh",
+    ]
+    r = sim.SENSOR_RANGES
+    assert r.shape == (24, 2)
+    np.testing.assert_allclose(np.rad2deg(r[0]), [-70, 70], atol=1e-4)
+    np.testing.assert_allclose(np.rad2deg(r[1]), [-60, 60], atol=1e-4)
+    np.testing.assert_array_equal(r[18:], np.tile([0.0, 1.0], (6, 1)))
+
+
+def test_floor_priority_values_used_exactly_in_contacts(model):
+    m = copy.copy(model)
+    floor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    assert m.geom_priority[floor] == 1
+    m.geom_friction[floor, 0] = 0.123
+    m.geom_solref[floor] = (0.037, 0.8)
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    for _ in range(30):
+        mujoco.mj_step(m, d)
+    assert d.ncon > 0
+    np.testing.assert_allclose(d.contact.friction[: d.ncon, :2], 0.123)
+    np.testing.assert_allclose(d.contact.solref[: d.ncon], np.tile([0.037, 0.8], (d.ncon, 1)))
+
+
+def test_noisy_controls_on_rough_terrain_raise_no_mujoco_warning(model):
+    """Step the scene with random targets over the joint ranges on the roughest, softest,
+    most elastic floor; any MuJoCo warning (instability, buffer overflow) fails the test."""
+    m = copy.copy(model)
+    base = _base()
+    m.hfield_data[:] = base.fields[3].reshape(-1)  # full 0.16 m elevation
+    floor = base.floor
+    m.geom_solref[floor] = (0.1, 0.5)
+    m.geom_friction[floor, 0] = 1.2
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, 0)
+    d.qpos[2] = 0.35
+    rng = np.random.default_rng(0)
+    lo, hi = m.actuator_ctrlrange.T
+    mid = (lo + hi) / 2
+    for step in range(1500):
+        if step % 10 == 0:
+            d.ctrl[:] = np.clip(mid + rng.normal(0, 0.4, m.nu) * (hi - lo) / 2, lo, hi)
+        mujoco.mj_step(m, d)
+    assert [w.number for w in d.warning] == [0] * len(d.warning)
+    assert np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()
+
+
+def test_walks_forward_on_concrete_without_falling():
+    res = sim.simulate("concrete", 3, seed=11)
+    assert res.dropped == 0
+    base = _base()
+    pos = res.extras["trunk_pos"]
+    for k, s in enumerate(res.run_seed):
+        heading = _draw("concrete", 0.0, int(s), sim.RunOptions(), base)["heading"]
+        fwd = np.array([np.cos(heading), np.sin(heading)])
+        d = (pos[k, 1:, :2] - pos[k, :-1, :2]) @ fwd
+        assert (pos[k, -1, :2] - pos[k, 10, :2]) @ fwd > 0.3  # metres in 9 s
+        # steadily: every 2 s window after the CPG's start-up moves forward
+        assert all(d[i : i + 20].sum() > 0.03 for i in range(20, 80, 20))
+    z = pos[:, 10:, 2]
+    assert 0.1 < z.min() and z.max() < 0.2
+    assert res.extras["trunk_zaxis"][:, :, 2].min() > 0.95
+
+
+def test_model_that_fails_to_compile_names_the_file(tmp_path):
+    bad = tmp_path / "broken.xml"
+    bad.write_text("<mujoco><worldbody><geom type='sphere'/></worldbody>")
+    with pytest.raises(ValueError, match="broken.xml"):
+        sim.load_model(bad)
+    with pytest.raises(FileNotFoundError, match="nothere"):
+        sim.load_model(tmp_path / "nothere.xml")
+
+
+def test_robot_readme_exists():
+    text = (AMOS2_DIR / "README.md").read_text()
+    assert "lpzrobots" in text and "19.6" in text

@@ -1,0 +1,78 @@
+"""Byte identity at quick scale: the sweep chunks, the 15 datasets and Tables 5.1/5.2.
+
+``tests/reference/quick_reference.json`` holds the content hashes recorded before the package
+was reorganised (issue 10). A change that alters these results on purpose updates that file in
+the same commit and says why in its message; any other change must leave them as they are.
+Content hashes cover every array's name, dtype, shape and bytes (npz files themselves carry
+zip timestamps).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from thesislib.config import get_scale
+from thesislib.store import arrays_hash
+
+REFERENCE = json.loads((Path(__file__).parent / "reference" / "quick_reference.json").read_text())
+
+
+def _npz_hash(path: Path) -> str:
+    with np.load(path, allow_pickle=False) as z:
+        return arrays_hash({k: z[k] for k in z.files})
+
+
+@pytest.mark.slow
+def test_quick_sweep_chunks_are_unchanged():
+    from thesislib.sim import load_sweep, sweep_dir
+
+    sc = get_scale("quick")
+    load_sweep(sc)  # generated if missing, checked on load
+    got = {p.stem: _npz_hash(p) for p in sorted(sweep_dir(sc).glob("[0-9][0-9]_*.npz"))}
+    assert got == REFERENCE["sweep"]
+
+
+@pytest.mark.slow
+def test_quick_datasets_are_unchanged():
+    from thesislib.features import build_datasets
+
+    built = build_datasets(scale="quick", progress=False)
+    got = {
+        ds.config.name: arrays_hash(
+            {
+                k: getattr(ds, k)
+                for k in ("X_train", "y_train", "X_val", "y_val", "X_test", "y_test")
+            }
+        )
+        for ds in built
+    }
+    assert got == REFERENCE["datasets"]
+
+
+@pytest.mark.slow
+def test_quick_table_5_1_is_unchanged(monkeypatch):
+    from thesislib.experiments.verification import MNIST_SETTINGS, table_5_1, verification_run
+
+    sc = get_scale("quick")
+    _, f1 = verification_run(MNIST_SETTINGS, sc, epochs=sc.epochs)
+    csv = table_5_1(f1).to_csv()
+    digest = hashlib.sha256(csv.encode()).hexdigest()
+    assert digest == REFERENCE["tables"]["table5.1_f1_mnist.csv"], csv
+
+
+@pytest.mark.slow
+def test_quick_table_5_2_is_unchanged():
+    from thesislib.experiments import pruning_study as study
+    from thesislib.pruning import MNIST_PROTOCOL
+
+    sc = get_scale("quick")
+    run = study.mnist_protocol_runs(sc, n=1)[0]
+    csv = study.table_5_2(run.history, MNIST_PROTOCOL.retrain_epochs).to_csv()
+    kept = [line for line in csv.splitlines() if not line.startswith("seconds")]
+    digest = hashlib.sha256("\n".join(kept).encode()).hexdigest()
+    assert digest == REFERENCE["tables"]["table5.2_pruning_mnist.csv"], csv

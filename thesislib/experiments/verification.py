@@ -1,0 +1,161 @@
+"""Section 5.1: kitt_nn against scikit-learn's MLPClassifier (Figs 5.1-5.2, Table 5.1).
+
+Used by ``notebooks/04_network_verification.py``. The expensive part, :func:`verification_run`,
+trains both networks ``observations`` times per data set, records the validation accuracy and
+the time of every epoch, and the per-class F1 on the test set; results are cached as CSV under
+``DATA_DIR`` keyed by the scale and settings (atomic writes).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+import warnings
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..config import Scale, data_dir
+from ..store import atomic_write_text
+
+__all__ = [
+    "table_5_1",
+    "VerificationSettings",
+    "XOR_SETTINGS",
+    "MNIST_SETTINGS",
+    "verification_run",
+]
+
+
+@dataclass(frozen=True)
+class VerificationSettings:
+    """One data set's protocol (both networks get the same structure and learning rate)."""
+
+    dataset: str
+    hidden: tuple[int, ...]
+    learning_rate: float
+    batch_size: int = 10
+
+
+XOR_SETTINGS = VerificationSettings("xor", (10,), 0.5)
+"""XOR, [2, 10, 1]."""
+MNIST_SETTINGS = VerificationSettings("mnist", (30,), 0.03)
+"""MNIST, [784, 30, 10], learning rate 0.03 (the thesis code's default, field notes)."""
+
+
+def _data(settings: VerificationSettings, scale: Scale, seed: int):
+    if settings.dataset == "xor":
+        from ..xor_mnist import make_xor, train_val_test_split
+
+        X, y = make_xor(seed=seed)
+        return train_val_test_split(X, y, fractions=(0.5, 0.25, 0.25), seed=seed)
+    from ..xor_mnist import load_mnist
+
+    return load_mnist(scale.mnist_train, scale.mnist_val, scale.mnist_test)
+
+
+def _atomic_csv(df: pd.DataFrame, path: Path) -> None:
+    atomic_write_text(path, df.to_csv(index=False))
+
+
+def verification_run(
+    settings: VerificationSettings, scale: Scale, epochs: int, cache: bool = True
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Train kitt_nn and MLPClassifier ``scale.observations`` times on one data set.
+
+    Returns
+    -------
+    curves : DataFrame
+        Columns ``net, observation, epoch, val_accuracy, seconds`` (epoch 0 = untrained kitt_nn;
+        MLPClassifier has no untrained state to score).
+    f1 : DataFrame
+        Columns ``net, observation, class, f1`` on the test set after the last epoch.
+    """
+    from sklearn.exceptions import ConvergenceWarning
+    from sklearn.metrics import f1_score
+    from sklearn.neural_network import MLPClassifier
+    from threadpoolctl import threadpool_limits
+    from tqdm.auto import tqdm
+
+    from ..nn import FeedForwardNetwork
+
+    key = json.dumps(
+        {"settings": asdict(settings), "scale": asdict(scale), "epochs": epochs, "v": 1},
+        sort_keys=True,
+    )
+    tag = hashlib.sha256(key.encode()).hexdigest()[:12]
+    base = data_dir() / "verification"
+    p_curves = base / f"{settings.dataset}_{scale.name}_{tag}_curves.csv"
+    p_f1 = base / f"{settings.dataset}_{scale.name}_{tag}_f1.csv"
+    if cache and p_curves.exists() and p_f1.exists():
+        return pd.read_csv(p_curves), pd.read_csv(p_f1)
+
+    curves, f1s = [], []
+    with threadpool_limits(limits=1):
+        mnist = _data(settings, scale, 0) if settings.dataset == "mnist" else None
+        for obs in tqdm(range(scale.observations), desc=f"{settings.dataset} observations"):
+            # MNIST is the same split every time; XOR is drawn anew for each observation
+            X_tr, y_tr, X_va, y_va, X_te, y_te = mnist or _data(settings, scale, seed=obs)
+            classes = np.unique(np.concatenate([y_tr, y_va, y_te]))
+            n_out = 1 if len(classes) == 2 else len(classes)
+            # kitt_nn
+            net = FeedForwardNetwork([X_tr.shape[1], *settings.hidden, n_out], seed=obs)
+            curves.append(("kitt_nn", obs, 0, net.accuracy(X_va, y_va), np.nan))
+            net.fit(
+                X_tr,
+                y_tr,
+                epochs=epochs,
+                learning_rate=settings.learning_rate,
+                batch_size=settings.batch_size,
+                X_val=X_va,
+                y_val=y_va,
+                seed=1000 + obs,
+            )
+            for h in net.history:
+                curves.append(("kitt_nn", obs, h["epoch"], h["val_accuracy"], h["seconds"]))
+            f = f1_score(y_te, net.predict(X_te), labels=classes, average=None, zero_division=0)
+            f1s += [("kitt_nn", obs, int(c), float(v)) for c, v in zip(classes, f, strict=True)]
+            # scikit-learn, one partial_fit per epoch
+            mlp = MLPClassifier(
+                hidden_layer_sizes=settings.hidden,
+                activation="logistic",
+                solver="sgd",
+                batch_size=settings.batch_size,
+                learning_rate_init=settings.learning_rate,
+                learning_rate="constant",
+                momentum=0.0,
+                alpha=0.0,
+                random_state=obs,
+            )
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                for epoch in range(1, epochs + 1):
+                    t0 = time.perf_counter()
+                    mlp.partial_fit(X_tr, y_tr, classes=classes)
+                    dt = time.perf_counter() - t0
+                    curves.append(("sklearn", obs, epoch, mlp.score(X_va, y_va), dt))
+            f = f1_score(y_te, mlp.predict(X_te), labels=classes, average=None, zero_division=0)
+            f1s += [("sklearn", obs, int(c), float(v)) for c, v in zip(classes, f, strict=True)]
+    df_c = pd.DataFrame(curves, columns=["net", "observation", "epoch", "val_accuracy", "seconds"])
+    df_f = pd.DataFrame(f1s, columns=["net", "observation", "class", "f1"])
+    if cache:
+        _atomic_csv(df_c, p_curves)
+        _atomic_csv(df_f, p_f1)
+    return df_c, df_f
+
+
+def table_5_1(f1: pd.DataFrame) -> pd.DataFrame:
+    """Table 5.1: per-class F1 on the test set, mean over the observations, with the average.
+
+    ``f1`` is the second frame of :func:`verification_run`; one row per net, one column per
+    class (``"0"`` ... ``"9"``) plus ``"avg"``, rounded to 2 decimals as in the thesis.
+    """
+    table = f1.groupby(["net", "class"])["f1"].mean().unstack("class")
+    table.columns = [str(c) for c in table.columns]
+    table["avg"] = table.mean(axis=1)
+    table = table.round(2)
+    table.index.name = "net"
+    return table

@@ -1,0 +1,144 @@
+"""kitt_nn as a scikit-learn estimator: :class:`KittClassifier` wraps :class:`FeedForwardNetwork`."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator, ClassifierMixin
+from sklearn.utils import check_random_state
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from .network import FeedForwardNetwork
+from .transfer import TRANSFERS
+
+__all__ = ["KittClassifier", "EXPECTED_FAILED_CHECKS"]
+
+EXPECTED_FAILED_CHECKS: dict[str, str] = {}
+"""Checks of ``sklearn.utils.estimator_checks`` that cannot apply (name -> reason)."""
+
+
+class KittClassifier(ClassifierMixin, BaseEstimator):
+    """kitt_nn as a scikit-learn classifier (usable in ``Pipeline`` and ``GridSearchCV``).
+
+    Two classes use one sigmoid output neuron (threshold 0.5, as for the thesis's XOR [2, h, 1]);
+    more classes use one output neuron per class (one-hot targets, argmax).
+
+    Parameters
+    ----------
+    hidden_layer_sizes : tuple of int
+        Hidden layers; input and output sizes come from the data.
+    transfer : {"sigmoid", "tanh"}
+    learning_rate : float
+        Step on the summed mini-batch gradient (Eq 3.8).
+    epochs : int
+        Maximum number of epochs (T2).
+    batch_size : int
+    stop_error : float or None
+        T1 (mean SSE per sample).
+    patience : int or None
+        Stability threshold on the training accuracy (no validation split is made here); the
+        best weights are restored.
+    init : {"normal", "scaled"}
+        N(0, 1) initial weights (thesis) or N(0, 1/n_in).
+    random_state : int, RandomState or None
+        Seeds the initial weights and the shuffling.
+
+    Attributes
+    ----------
+    network_ : FeedForwardNetwork
+    classes_ : ndarray, shape (n_classes,)
+    n_features_in_ : int
+    feature_names_in_ : ndarray (only when fitted on a DataFrame with string column names)
+    """
+
+    def __init__(
+        self,
+        hidden_layer_sizes=(15,),
+        transfer="sigmoid",
+        learning_rate=0.03,
+        epochs=10,
+        batch_size=10,
+        stop_error=None,
+        patience=None,
+        init="normal",
+        random_state=None,
+    ):
+        self.hidden_layer_sizes = hidden_layer_sizes
+        self.transfer = transfer
+        self.learning_rate = learning_rate
+        self.epochs = epochs
+        self.batch_size = batch_size
+        self.stop_error = stop_error
+        self.patience = patience
+        self.init = init
+        self.random_state = random_state
+
+    def _validate_params(self):
+        if self.transfer not in TRANSFERS:
+            raise ValueError(f"unknown transfer {self.transfer!r}: choose one of {list(TRANSFERS)}")
+        hidden = self.hidden_layer_sizes
+        if np.isscalar(hidden):
+            hidden = (hidden,)
+        hidden = tuple(hidden)
+        if any(int(h) != h or h < 1 for h in hidden):
+            raise ValueError(f"hidden_layer_sizes must be positive integers, got {hidden}")
+        return tuple(int(h) for h in hidden)
+
+    def fit(self, X, y):
+        """Train a new network on ``X`` (n_samples, n_features) and labels ``y``."""
+        hidden = self._validate_params()
+        X, y = validate_data(self, X, y, dtype=np.float64)
+        check_classification_targets(y)
+        self.classes_, y_idx = np.unique(y, return_inverse=True)
+        if self.classes_.shape[0] < 2:
+            raise ValueError(
+                f"KittClassifier needs at least 2 classes in y; got 1 class ({self.classes_[0]!r})"
+            )
+        n_out = 1 if self.classes_.shape[0] == 2 else self.classes_.shape[0]
+        rs = check_random_state(self.random_state)
+        seed = int(rs.randint(np.iinfo(np.int32).max))
+        self.network_ = FeedForwardNetwork(
+            [X.shape[1], *hidden, n_out], transfer=self.transfer, seed=seed, init=self.init
+        )
+        self.network_.fit(
+            X,
+            y_idx,
+            epochs=self.epochs,
+            learning_rate=self.learning_rate,
+            batch_size=self.batch_size,
+            stop_error=self.stop_error,
+            patience=self.patience,
+            seed=seed + 1,
+        )
+        return self
+
+    def _outputs(self, X):
+        check_is_fitted(self, "network_")
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        return self.network_.forward(X)
+
+    def predict_proba(self, X):
+        """Output activations as pseudo-probabilities, shape (n_samples, n_classes).
+
+        With two classes the single output, clipped to [0, 1], gives ``[1 - p, p]``; with more,
+        the outputs are mapped to [0, 1] (tanh) and normalised to sum to one. These are not
+        calibrated probabilities (the network is trained on squared error). The argmax equals :meth:`predict`.
+        """
+        out = self._outputs(X)
+        if out.shape[1] == 1:
+            # targets are 0/1 for both transfer functions; predict() thresholds at 0.5
+            p = np.clip(out, 0.0, 1.0)
+            return np.hstack([1.0 - p, p])
+        tr = TRANSFERS[self.transfer]
+        p = (out - tr.low) / (tr.high - tr.low)  # monotonic: argmax unchanged
+        s = p.sum(axis=1, keepdims=True)
+        uniform = s[:, 0] <= 0
+        s[uniform] = 1.0
+        p = p / s
+        p[uniform] = 1.0 / p.shape[1]
+        return p
+
+    def predict(self, X):
+        """Class labels (from ``classes_``), shape (n_samples,)."""
+        out = self._outputs(X)
+        return self.classes_[FeedForwardNetwork._classes(out)]

@@ -1,0 +1,353 @@
+"""Training kitt_nn: the mini-batch SGD pass and the training rules, in one place.
+
+:func:`run_epochs` is the one training loop. It trains epoch by epoch with the buffered SGD pass
+(:class:`_Trainer`, Eq 3.8-3.12 on preallocated float64 buffers), records ``history``, and
+applies the rules of the thesis (section 3.2, 3.4.2):
+
+- T2: at most ``max_epochs`` epochs;
+- T1: stop after the first epoch whose training error is below ``stop_error``;
+- a target: stop as soon as the monitored accuracy reaches ``target_accuracy``;
+- the stability threshold: stop once the monitored accuracy has not improved for ``patience``
+  epochs;
+- best weights: with ``keep_best="always"`` the best weights seen (the starting weights count)
+  are restored at the end; with ``keep_best="if_worse"`` only when the last epoch is worse than
+  the best.
+
+:meth:`FeedForwardNetwork.fit <thesislib.nn.FeedForwardNetwork.fit>` calls :func:`fit`; the
+pruning loop's retraining calls :func:`retrain` (validation accuracy monitored, one shuffle
+seed per epoch drawn from the pruning run's generator).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from .checks import labels_from_targets, targets
+
+__all__ = ["TrainingRules", "run_epochs", "fit", "retrain"]
+
+
+class _Trainer:
+    """One mini-batch SGD pass with preallocated float64 buffers (no per-batch allocation)."""
+
+    def __init__(self, net, batch_size: int, learning_rate: float):
+        self.net = net
+        self.batch_size = batch_size
+        self.lr = learning_rate
+        # float 0/1 masks only for layers that have removed synapses
+        self.fmasks = [None if m.all() else m.astype(np.float64) for m in net.masks]
+        self.gW = [np.empty_like(w) for w in net.weights]
+        self.gb = [np.empty_like(b) for b in net.biases]
+        self._buffers: dict[int, tuple] = {}
+
+    def _buffers_for(self, m: int):
+        if m not in self._buffers:
+            sizes = self.net.structure
+            acts = [np.empty((m, s)) for s in sizes]
+            deltas = [np.empty((m, s)) for s in sizes[1:]]
+            tmp = [np.empty((m, s)) for s in sizes[1:]]
+            tb = np.empty((m, sizes[-1]))
+            self._buffers[m] = (acts, deltas, tmp, tb)
+        return self._buffers[m]
+
+    def epoch(self, X: np.ndarray, T: np.ndarray, order: np.ndarray) -> None:
+        n = X.shape[0]
+        bs = self.batch_size
+        for start in range(0, n, bs):
+            self.step(X, T, order[start : start + bs])
+
+    def step(self, X: np.ndarray, T: np.ndarray, idx: np.ndarray) -> None:
+        net = self.net
+        W, b = net.weights, net.biases
+        tr = net._transfer
+        f, fprime = tr.inplace, tr.grad_from_a
+        L = len(W)
+        acts, deltas, tmp, tb = self._buffers_for(idx.shape[0])
+        np.take(X, idx, axis=0, out=acts[0])
+        np.take(T, idx, axis=0, out=tb)
+        for layer in range(L):
+            z = acts[layer + 1]
+            np.matmul(acts[layer], W[layer], out=z)
+            z += b[layer]
+            f(z)
+        # output error, already multiplied by the learning rate (linear in delta)
+        d = deltas[L - 1]
+        np.subtract(acts[L], tb, out=d)
+        fprime(acts[L], tmp[L - 1])
+        d *= tmp[L - 1]
+        d *= self.lr
+        for layer in range(L - 1, -1, -1):
+            d = deltas[layer]
+            gW = self.gW[layer]
+            np.matmul(acts[layer].T, d, out=gW)
+            if layer > 0:
+                dp = deltas[layer - 1]
+                np.matmul(d, W[layer].T, out=dp)
+                fprime(acts[layer], tmp[layer - 1])
+                dp *= tmp[layer - 1]
+            fm = self.fmasks[layer]
+            if fm is not None:
+                gW *= fm
+            W[layer] -= gW
+            np.sum(d, axis=0, out=self.gb[layer])
+            b[layer] -= self.gb[layer]
+
+
+@dataclass(frozen=True)
+class TrainingRules:
+    """When :func:`run_epochs` stops, and which weights it keeps (see the module docstring).
+
+    Attributes
+    ----------
+    max_epochs : int
+        T2.
+    stop_error : float or None
+        T1, on the training error (needs ``monitor``).
+    target_accuracy : float or None
+        Stop once the monitored accuracy is at least this.
+    patience : int or None
+        Stability threshold: epochs without improvement of the monitored accuracy.
+    keep_best : {None, "always", "if_worse"}
+        Track the best monitored accuracy (the starting weights count) and restore its weights
+        at the end: always, or only when the last epoch is worse than the best.
+    """
+
+    max_epochs: int
+    stop_error: float | None = None
+    target_accuracy: float | None = None
+    patience: int | None = None
+    keep_best: str | None = None
+
+
+def run_epochs(
+    net,
+    X: np.ndarray,
+    T: np.ndarray,
+    labels: np.ndarray,
+    rules: TrainingRules,
+    *,
+    learning_rate: float,
+    batch_size: int,
+    next_order: Callable[[], np.ndarray],
+    val: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    monitor: bool = True,
+    verbose: bool = False,
+) -> tuple[int, float]:
+    """Train ``net`` in place under ``rules``; the one training loop of kitt_nn.
+
+    Parameters
+    ----------
+    net : FeedForwardNetwork
+    X, T, labels : prepared training data (float64 inputs, targets, class indices)
+    rules : TrainingRules
+    learning_rate, batch_size : SGD parameters
+    next_order : callable
+        Called once at the start of every epoch: the order of the samples in that epoch.
+    val : (X_val, T_val, labels_val), optional
+        Validation data; the monitored accuracy is the validation accuracy when given, else
+        the training accuracy.
+    monitor : bool
+        Record training (and validation) accuracy and error in ``history`` (NaN otherwise).
+    verbose : bool
+        Print one line per epoch.
+
+    Returns
+    -------
+    (epochs run, monitored accuracy at the end)
+        The accuracy is NaN when no rule needed it.
+    """
+    trainer = _Trainer(net, batch_size, float(learning_rate))
+    scored = (X, T, labels) if val is None else val
+    keep = rules.keep_best is not None
+    watch = keep or rules.patience is not None  # track the best monitored accuracy
+    needs_acc = watch or rules.target_accuracy is not None
+    best, best_acc, since_best = None, float("nan"), 0
+    if watch:
+        best_acc = net._evaluate(*scored)[0]
+        best = net.snapshot() if keep else None
+    acc = best_acc
+    epochs_run = 0
+    for _ in range(rules.max_epochs):
+        order = next_order()
+        epochs_run += 1
+        t0 = time.perf_counter()
+        trainer.epoch(X, T, order)
+        seconds = time.perf_counter() - t0
+        rec = {
+            "epoch": len(net.history) + 1,
+            "train_accuracy": np.nan,
+            "train_error": np.nan,
+            "val_accuracy": np.nan,
+            "val_error": np.nan,
+            "seconds": seconds,
+        }
+        if monitor:
+            rec["train_accuracy"], rec["train_error"] = net._evaluate(X, T, labels)
+            if val is not None:
+                rec["val_accuracy"], rec["val_error"] = net._evaluate(*val)
+        net.history.append(rec)
+        if verbose:
+            print(
+                f"epoch {rec['epoch']:4d}  train acc {rec['train_accuracy']:.4f} "
+                f"err {rec['train_error']:.5f}  val acc {rec['val_accuracy']:.4f}  "
+                f"{seconds:.3f} s"
+            )
+        if not np.isfinite(rec["train_error"]) and monitor:
+            raise FloatingPointError(
+                f"training diverged at epoch {rec['epoch']} (error {rec['train_error']}); "
+                "lower the learning rate"
+            )
+        if rules.stop_error is not None and rec["train_error"] < rules.stop_error:
+            break
+        if not needs_acc:
+            continue
+        if monitor:
+            acc = rec["val_accuracy"] if val is not None else rec["train_accuracy"]
+        else:
+            acc = net._evaluate(*scored)[0]
+        if watch:
+            if acc > best_acc:
+                best_acc, since_best = acc, 0
+                best = net.snapshot() if keep else None
+            else:
+                since_best += 1
+        if rules.target_accuracy is not None and acc >= rules.target_accuracy:
+            break
+        if rules.patience is not None and since_best >= rules.patience:
+            break
+    if rules.keep_best == "always" or (rules.keep_best == "if_worse" and acc < best_acc):
+        net.restore(best)
+        acc = best_acc
+    return epochs_run, acc
+
+
+def fit(
+    net,
+    X,
+    y,
+    epochs: int = 10,
+    learning_rate: float = 0.03,
+    batch_size: int = 10,
+    X_val=None,
+    y_val=None,
+    stop_error: float | None = None,
+    patience: int | None = None,
+    seed: int | None = None,
+    verbose: bool = False,
+    monitor: bool = True,
+):
+    """:meth:`FeedForwardNetwork.fit <thesislib.nn.FeedForwardNetwork.fit>` (see there)."""
+    X = net._prepare_X(X)
+    n = X.shape[0]
+    n_out = net.structure[-1]
+    T = targets(y, n, n_out)
+    labels = labels_from_targets(T)
+    if int(epochs) != epochs or epochs < 0:
+        raise ValueError(f"epochs must be a non-negative integer, got {epochs!r}")
+    if int(batch_size) != batch_size or batch_size < 1:
+        raise ValueError(f"batch_size must be a positive integer, got {batch_size!r}")
+    if not np.isfinite(learning_rate) or learning_rate <= 0:
+        raise ValueError(f"learning_rate must be a positive finite number, got {learning_rate}")
+    if patience is not None and (int(patience) != patience or patience < 1):
+        raise ValueError(f"patience must be a positive integer, got {patience!r}")
+    if (X_val is None) != (y_val is None):
+        raise ValueError("give both X_val and y_val, or neither")
+    if not monitor and (stop_error is not None or patience is not None):
+        raise ValueError("stop_error and patience need monitor=True")
+    if n == 0:
+        raise ValueError("X has no samples")
+    val = None
+    if X_val is not None:
+        X_val = net._prepare_X(X_val, "X_val")
+        T_val = targets(y_val, X_val.shape[0], n_out, "y_val")
+        val = (X_val, T_val, labels_from_targets(T_val))
+
+    if seed is not None:
+        rng = np.random.default_rng(seed)
+
+        def next_order() -> np.ndarray:
+            return rng.permutation(n)
+    else:  # one stream per epoch number: fit(1) + fit(2) == fit(3)
+
+        def next_order() -> np.ndarray:
+            return np.random.default_rng([net.seed, len(net.history), 7919]).permutation(n)
+
+    rules = TrainingRules(
+        max_epochs=int(epochs),
+        stop_error=stop_error,
+        patience=patience,
+        keep_best="always" if patience is not None else None,
+    )
+    run_epochs(
+        net,
+        X,
+        T,
+        labels,
+        rules,
+        learning_rate=learning_rate,
+        batch_size=int(batch_size),
+        next_order=next_order,
+        val=val,
+        monitor=monitor,
+        verbose=verbose,
+    )
+    return net
+
+
+def retrain(
+    net,
+    X,
+    y,
+    X_val,
+    y_val,
+    *,
+    max_epochs: int,
+    learning_rate: float,
+    batch_size: int,
+    rng: np.random.Generator,
+    target_accuracy: float | None = None,
+    patience: int | None = None,
+) -> tuple[int, float]:
+    """Retrain ``net`` in place, watching the validation accuracy (the pruning loop's rule).
+
+    Every epoch shuffles with a fresh generator seeded by ``rng.integers(2**31 - 1)``.
+    Training stops at ``target_accuracy`` (when given), after ``patience`` epochs without
+    improvement (when given) or after ``max_epochs``; the best weights seen (the starting
+    weights count) come back when the last epoch is worse. ``history`` gets one row per
+    epoch with NaN metrics.
+
+    Returns
+    -------
+    (epochs run, validation accuracy at the end)
+    """
+    X = net._prepare_X(X)
+    n, n_out = X.shape[0], net.structure[-1]
+    T = targets(y, n, n_out)
+    X_val = net._prepare_X(X_val, "X_val")
+    T_val = targets(y_val, X_val.shape[0], n_out, "y_val")
+
+    def next_order() -> np.ndarray:
+        return np.random.default_rng(int(rng.integers(2**31 - 1))).permutation(n)
+
+    rules = TrainingRules(
+        max_epochs=int(max_epochs),
+        target_accuracy=target_accuracy,
+        patience=patience,
+        keep_best="if_worse",
+    )
+    return run_epochs(
+        net,
+        X,
+        T,
+        labels_from_targets(T),
+        rules,
+        learning_rate=learning_rate,
+        batch_size=int(batch_size),
+        next_order=next_order,
+        val=(X_val, T_val, labels_from_targets(T_val)),
+        monitor=False,
+    )

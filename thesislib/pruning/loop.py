@@ -1,0 +1,445 @@
+"""The pruning loop of section 3.4.2 (Figs 3.7-3.10): :func:`prune` and its result.
+
+The loop starts from a fully connected, oversized network trained to a required validation
+accuracy, and repeats:
+
+1. copy the current network;
+2. remove from the copy every live synapse whose score is below the current percentile of the
+   live synapses' scores (at percentile level 0: only the single lowest-scoring synapse). The
+   thesis's score is the weight change ``|w_init - w_current|`` (Eq 3.13), measured against the
+   network's *true* initial weights (``network.initial_weights``; the original code compared a
+   reloaded net against a fresh random draw, a bug we do not copy);
+3. check the validation accuracy; if it dropped below the requirement, retrain the copy on the
+   training data (up to ``retrain_epochs``, giving up after ``patience`` epochs without
+   improvement: the thesis's stability threshold);
+4. if the requirement holds, the copy becomes the current network and the level stays; if not,
+   the level goes down one step (``levels`` is strictly decreasing); if even a single synapse
+   could not be removed (or the last level failed), stop: the current network is the minimal
+   structure.
+
+After every removal, synapses that cannot influence any output are removed as well (``cleanup``,
+:meth:`FeedForwardNetwork.remove_dangling <thesislib.nn.FeedForwardNetwork.remove_dangling>`):
+synapses into a hidden neuron with no outgoing synapse, and the outgoing synapses of a hidden
+neuron with no incoming synapse (its constant output is folded into the next layer's biases).
+Both are exact: the network computes the same function, with fewer synapses (section 3.4.2,
+"if there is a neuron with no connections left, it is removed as well").
+
+Retraining is :func:`thesislib.nn.training.retrain`. When fewer than ``compact_below`` of the
+inputs are live, it runs on a physically smaller copy (``network.subnetwork``, dead neurons
+dropped) and the weights are written back: the same computation (tested), about 1.5x faster on
+MNIST.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from ..nn import training
+from .criteria import CRITERIA, select_synapses
+from .history import PruningResult, history_frame, history_row
+from .protocols import DEFAULT_LEVELS
+
+__all__ = ["prune", "remove_dangling"]
+
+
+def remove_dangling(network) -> int:
+    """Remove the synapses that cannot influence any output (exact, in place).
+
+    :meth:`FeedForwardNetwork.remove_dangling <thesislib.nn.FeedForwardNetwork.remove_dangling>`;
+    returns the number of synapses removed.
+    """
+    return network.remove_dangling()
+
+
+# --------------------------------------------------------------------------------------------
+# Validation
+# --------------------------------------------------------------------------------------------
+
+
+def _check_levels(levels) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in levels)
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"levels must be a sequence of percentiles, got {levels!r}") from err
+    if not values:
+        raise ValueError("levels is empty: give at least one percentile level, e.g. [50, 20, 5, 0]")
+    bad = [v for v in values if not (math.isfinite(v) and 0 <= v < 100)]
+    if bad:
+        raise ValueError(f"levels must lie in [0, 100), got {bad}")
+    if any(b >= a for a, b in zip(values, values[1:], strict=False)):
+        raise ValueError(
+            f"levels must be strictly decreasing (the level only goes down), got {list(values)}"
+        )
+    return values
+
+
+def _check_xy(network, X, y, name: str) -> tuple[np.ndarray, np.ndarray]:
+    X = np.asarray(X, dtype=float)
+    y = np.asarray(y)
+    if X.ndim != 2:
+        raise ValueError(f"X_{name} must be 2-D (n_samples, n_inputs), got shape {X.shape}")
+    if X.shape[1] != network.structure[0]:
+        raise ValueError(
+            f"X_{name} has {X.shape[1]} columns but the network has {network.structure[0]} inputs"
+        )
+    if y.ndim != 1 or len(y) != len(X):
+        raise ValueError(
+            f"y_{name} must be 1-D with one label per row of X_{name}: shapes {X.shape}, {y.shape}"
+        )
+    if len(X) == 0:
+        raise ValueError(f"X_{name} is empty")
+    if not np.all(np.isfinite(X)):
+        raise ValueError(f"X_{name} contains NaN or inf")
+    n_classes = max(2, int(network.structure[-1]))
+    if not np.issubdtype(y.dtype, np.integer):
+        if not np.all(np.isfinite(y.astype(float))) or np.any(y.astype(float) % 1):
+            raise ValueError(f"y_{name} must hold class indices (integers)")
+        y = y.astype(np.int64)
+    if y.min() < 0 or y.max() >= n_classes:
+        raise ValueError(f"y_{name} holds labels outside 0..{n_classes - 1}")
+    return X, y
+
+
+# --------------------------------------------------------------------------------------------
+# Retraining (optionally on the compacted network)
+# --------------------------------------------------------------------------------------------
+
+
+def _retrain(
+    net,
+    data: dict,
+    required: float,
+    max_epochs: int,
+    patience: int | None,
+    learning_rate: float,
+    batch_size: int,
+    rng: np.random.Generator,
+    until: str,
+    compact_below: float,
+) -> tuple[int, float]:
+    """Retrain ``net`` in place; returns (epochs run, validation accuracy at the end)."""
+    X, y, Xv, yv = data["X_train"], data["y_train"], data["X_val"], data["y_val"]
+    target = net
+    keep = net.connected_neurons() if compact_below > 0 else None
+    if keep is not None and keep[0].size < compact_below * net.structure[0]:
+        target = net.subnetwork(keep)
+        X, Xv = X[:, keep[0]], Xv[:, keep[0]]
+    epochs, acc = training.retrain(
+        target,
+        X,
+        y,
+        Xv,
+        yv,
+        max_epochs=max_epochs,
+        learning_rate=learning_rate,
+        batch_size=batch_size,
+        rng=rng,
+        target_accuracy=required if until == "required" else None,
+        patience=patience,
+    )
+    if target is not net:
+        net.update_from_subnetwork(target, keep)
+    return epochs, acc
+
+
+def prune(
+    network,
+    X_train,
+    y_train,
+    X_val,
+    y_val,
+    required_accuracy: float,
+    levels: Sequence[float] = DEFAULT_LEVELS,
+    criterion: str | Callable = "weight_change",
+    *,
+    X_test=None,
+    y_test=None,
+    learning_rate: float = 0.1,
+    retrain_learning_rate: float | None = None,
+    batch_size: int = 10,
+    train_epochs: int = 10,
+    retrain_epochs: int = 100,
+    patience: int | None = 10,
+    retrain_until: str = "required",
+    cleanup: bool = True,
+    compact_below: float = 0.5,
+    max_steps: int | None = None,
+    final_epochs: int = 0,
+    seed: int = 0,
+    progress: bool = False,
+    callback: Callable | None = None,
+) -> PruningResult:
+    """Prune a network to a minimal structure keeping the required validation accuracy.
+
+    Parameters
+    ----------
+    network : FeedForwardNetwork
+        The fully connected (or already pruned) start; not modified (the loop works on copies).
+        If its validation accuracy is below ``required_accuracy`` it is first trained for
+        ``train_epochs`` epochs (from its current weights; its ``initial_weights`` stay the
+        reference of the weight-change criterion).
+    X_train, y_train : arrays, shapes (n, n_inputs) and (n,)
+        Retraining data; ``y`` as class indices.
+    X_val, y_val : arrays, shapes (m, n_inputs) and (m,)
+        Validation data: the requirement is checked on it.
+    required_accuracy : float in (0, 1]
+        Validation accuracy every accepted network keeps (thesis: 0.9 XOR, 0.89 MNIST).
+    levels : sequence of float
+        Strictly decreasing percentile levels in [0, 100) (default :data:`DEFAULT_LEVELS`).
+    criterion : str or callable
+        A key of :data:`CRITERIA` or ``f(network, rng) -> scores``.
+    X_test, y_test : arrays, optional
+        Test data, evaluated per step (the ``test accuracy`` column; NaN without it).
+    learning_rate, batch_size : float, int
+        SGD parameters of the initial training and of retraining.
+    retrain_learning_rate : float, optional
+        Learning rate of the retraining after a pruning step (and of the final retraining);
+        default ``learning_rate``. Han et al. (2015) retrain at a tenth of it.
+    train_epochs : int
+        Epochs of the initial training, when the network does not meet the requirement yet.
+    retrain_epochs : int
+        Most epochs to retrain after one pruning step (thesis code: 100).
+    patience : int or None
+        Stability threshold: give up retraining after this many epochs without improvement of
+        the validation accuracy (thesis code: 10). None: never give up early.
+    retrain_until : {"required", "stable"}
+        ``"required"`` stops retraining as soon as the requirement holds; ``"stable"`` keeps
+        training until ``patience`` epochs bring no improvement (or ``retrain_epochs``), keeping
+        the best weights, which leaves headroom for the next step.
+    cleanup : bool
+        Remove synapses that cannot influence an output after each step (:func:`remove_dangling`).
+    compact_below : float in [0, 1]
+        Retrain on the compacted network (dead neurons physically dropped) when fewer than this
+        fraction of the inputs is live; 0 disables. Same algorithm, fewer FLOPs.
+    max_steps : int, optional
+        Stop after this many steps (a safety net; the loop is finite without it).
+    final_epochs : int
+        After the loop, retrain the minimal structure until ``patience`` epochs bring no
+        improvement (at most ``final_epochs``), keeping the best validation weights: the
+        structure is unchanged and the validation accuracy can only rise. 0 (default): the
+        thesis's loop, which stops at the last accepted net.
+    seed : int
+        Seeds every random draw (retraining order, random criterion).
+    progress : bool
+        Show a tqdm progress bar.
+    callback : callable, optional
+        ``callback(step, network, row)`` for step 0 (the trained dense net) and after every
+        step, with the *current* network (the accepted one; unchanged after a rejected step; do
+        not modify it, copy it) and the step's history row (a dict). One call per history row.
+
+    Returns
+    -------
+    PruningResult
+
+    Raises
+    ------
+    ValueError
+        For bad parameters (empty or unsorted levels, unknown criterion, accuracy outside (0, 1],
+        mismatched or non-finite data) or when the network cannot reach ``required_accuracy``.
+    """
+    t_start = time.perf_counter()
+    levels = _check_levels(levels)
+    if not (
+        isinstance(required_accuracy, numbers.Real)
+        and not isinstance(required_accuracy, bool)
+        and 0 < float(required_accuracy) <= 1
+    ):
+        raise ValueError(f"required_accuracy must lie in (0, 1], got {required_accuracy!r}")
+    required = float(required_accuracy)
+    if isinstance(criterion, str):
+        if criterion not in CRITERIA:
+            raise ValueError(f"unknown criterion {criterion!r}: choose one of {sorted(CRITERIA)}")
+        crit_name, crit = criterion, CRITERIA[criterion]
+    elif callable(criterion):
+        crit_name, crit = getattr(criterion, "__name__", "custom"), criterion
+    else:
+        raise ValueError(f"criterion must be a name in {sorted(CRITERIA)} or a callable")
+    if retrain_until not in ("required", "stable"):
+        raise ValueError(f"retrain_until must be 'required' or 'stable', got {retrain_until!r}")
+    for name, value in (
+        ("train_epochs", train_epochs),
+        ("retrain_epochs", retrain_epochs),
+        ("final_epochs", final_epochs),
+    ):
+        if not isinstance(value, int | np.integer) or value < 0:
+            raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+    if patience is not None and (not isinstance(patience, int | np.integer) or patience < 1):
+        raise ValueError(f"patience must be a positive integer or None, got {patience!r}")
+    if not (math.isfinite(learning_rate) and learning_rate > 0):
+        raise ValueError(f"learning_rate must be positive, got {learning_rate!r}")
+    if retrain_learning_rate is None:
+        retrain_learning_rate = learning_rate
+    if not (math.isfinite(retrain_learning_rate) and retrain_learning_rate > 0):
+        raise ValueError(f"retrain_learning_rate must be positive, got {retrain_learning_rate!r}")
+    if not (0 <= compact_below <= 1):
+        raise ValueError(f"compact_below must lie in [0, 1], got {compact_below!r}")
+    if callback is not None and not callable(callback):
+        raise ValueError("callback must be callable: callback(step, network, row)")
+    if max_steps is not None and max_steps < 0:
+        raise ValueError(f"max_steps must be >= 0, got {max_steps!r}")
+    X_train, y_train = _check_xy(network, X_train, y_train, "train")
+    X_val, y_val = _check_xy(network, X_val, y_val, "val")
+    if (X_test is None) != (y_test is None):
+        raise ValueError("give both X_test and y_test, or neither")
+    has_test = X_test is not None
+    if has_test:
+        X_test, y_test = _check_xy(network, X_test, y_test, "test")
+    data = {"X_train": X_train, "y_train": y_train, "X_val": X_val, "y_val": y_val}
+    rng = np.random.default_rng(seed)
+
+    def test_acc(net) -> float:
+        return float(net.accuracy(X_test, y_test)) if has_test else float("nan")
+
+    # Initial training (Fig 3.7), unless the network already meets the requirement.
+    net = network.copy()
+    acc = float(net.accuracy(X_val, y_val))
+    trained_epochs = 0
+    if acc < required and train_epochs > 0:
+        trained_epochs, acc = _retrain(
+            net,
+            data,
+            required,
+            train_epochs,
+            None,
+            learning_rate,
+            batch_size,
+            rng,
+            "stable",
+            0.0,
+        )
+    if acc < required:
+        raise ValueError(
+            f"the network reaches validation accuracy {acc:.4f} after {trained_epochs} training "
+            f"epochs, below required_accuracy={required}: lower the requirement, train longer "
+            "(train_epochs) or change the learning rate"
+        )
+    if cleanup:
+        net.remove_dangling()
+    initial = net.copy()
+    rows = [history_row(0, levels[0], None, net, float("nan"), None, None, acc, test_acc(net), 0.0)]
+    if callback is not None:
+        callback(0, net, dict(rows[-1]))
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(desc=f"pruning ({crit_name})", unit="step")
+    level_i, step, stop_reason = 0, 0, ""
+    params = {
+        "learning_rate": learning_rate,
+        "retrain_learning_rate": retrain_learning_rate,
+        "batch_size": batch_size,
+        "train_epochs": train_epochs,
+        "retrain_epochs": retrain_epochs,
+        "patience": patience,
+        "retrain_until": retrain_until,
+        "cleanup": cleanup,
+        "compact_below": compact_below,
+        "max_steps": max_steps,
+        "final_epochs": final_epochs,
+        "seed": seed,
+    }
+    while True:
+        if max_steps is not None and step >= max_steps:
+            stop_reason = f"max_steps={max_steps} reached"
+            break
+        if net.n_synapses == 0:
+            stop_reason = "no synapses left"
+            break
+        t0 = time.perf_counter()
+        level = levels[level_i]
+        chosen = select_synapses(crit(net, rng), net.masks, level)
+        n_chosen = int(sum(int(c.sum()) for c in chosen))
+        candidate = net.copy()
+        for layer, cut in enumerate(chosen):
+            if cut.any():
+                candidate.remove_synapses(layer, cut)
+        if cleanup:
+            candidate.remove_dangling()
+        removed = int(net.n_synapses) - int(candidate.n_synapses)
+        acc_after = float(candidate.accuracy(X_val, y_val))
+        epochs, val_acc = 0, acc_after
+        if acc_after < required and retrain_epochs > 0:
+            epochs, val_acc = _retrain(
+                candidate,
+                data,
+                required,
+                retrain_epochs,
+                patience,
+                retrain_learning_rate,
+                batch_size,
+                rng,
+                retrain_until,
+                compact_below,
+            )
+        ok = val_acc >= required
+        step += 1
+        rows.append(
+            history_row(
+                step,
+                level,
+                removed,
+                candidate,
+                acc_after,
+                ok,
+                epochs,
+                val_acc,
+                test_acc(candidate),
+                time.perf_counter() - t0,
+            )
+        )
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(level=level, synapses=int((candidate if ok else net).n_synapses))
+        if ok:
+            net = candidate
+        if callback is not None:
+            callback(step, net, dict(rows[-1]))
+        if ok:
+            continue
+        if n_chosen <= 1:
+            stop_reason = "removing a single synapse broke the required accuracy"
+            break
+        if level_i == len(levels) - 1:
+            stop_reason = f"the last level ({level:g}) broke the required accuracy"
+            break
+        level_i += 1
+    if bar is not None:
+        bar.close()
+    final_run = 0
+    if final_epochs > 0:
+        polished = net.copy()
+        final_run, _ = _retrain(
+            polished,
+            data,
+            required,
+            final_epochs,
+            patience,
+            retrain_learning_rate,
+            batch_size,
+            rng,
+            "stable",
+            compact_below,
+        )
+        net = polished
+    return PruningResult(
+        network=net,
+        history=history_frame(rows),
+        structure=[int(v) for v in net.live_structure()],
+        initial_network=initial,
+        required_accuracy=required,
+        criterion=crit_name,
+        levels=levels,
+        stop_reason=stop_reason,
+        seconds=time.perf_counter() - t_start,
+        params=params,
+        validation_accuracy=float(net.accuracy(X_val, y_val)),
+        test_accuracy=test_acc(net),
+        final_epochs_run=int(final_run),
+    )

@@ -1,0 +1,328 @@
+"""Rollout batches: the per-run random draws and the engine that simulates runs in batches.
+
+:func:`draw_runs` turns run seeds into everything random about each run (noised terrain
+features, heightfield, start pose, CPG warm-up, control noise; drawn in a fixed order from the
+run's seed) and the floor parameters of :mod:`thesislib.sim.physics`. A :class:`Runner` keeps a
+pool of models, datas and buffers and simulates up to ``batch`` runs per ``mujoco.rollout``
+call: :meth:`Runner.prepare` sets the models, initial states and open-loop controls (the CPG's
+10 Hz commands, held and rate limited to the servo speed), :meth:`Runner.rollout` is
+``mujoco.rollout`` alone and :meth:`Runner.run` adds the failure checks and the 10 Hz sampling.
+It is what :func:`~thesislib.sim.runs.simulate` runs on, public for benchmarks and custom
+studies. :class:`RunOptions` are the protocol's optional variations.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from mujoco import rollout as mj_rollout
+
+from ..robot.cpg import (
+    TABLE_4_2,
+    CPGParams,
+    cpg_outputs,
+    cpg_period,
+    motor_to_angle,
+    tripod_commands,
+)
+from ..robot.sensors import N_ANGLES
+from ..terrains import check_terrain, terrain_noise
+from .failures import _cells_near, check_runs
+from .model import (
+    _STATE_SPEC,
+    CONTROL_INTERVAL,
+    DT,
+    MAX_JOINT_SPEED,
+    N_FIELDS,
+    N_SAMPLES,
+    N_STEPS,
+    STAND_HEIGHT,
+    START_RADIUS,
+    _Base,
+    _base,
+)
+from .physics import terrain_physics
+
+__all__ = ["BATCH", "RunOptions", "PreparedBatch", "Runner", "draw_runs"]
+
+BATCH = 100  # runs per mujoco.rollout call
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Options beyond the thesis protocol (all off by default).
+
+    Attributes
+    ----------
+    random_phase : bool
+        Start the CPG at a random phase (random number of warm-up updates within one period after
+        the start-up transient) instead of Table 4.2's fixed initial state.
+    control_noise : float
+        Std of Gaussian noise added to every motor command (normalised units, Fig 4.7), >= 0.
+    sensor_noise : float
+        Std of Gaussian noise added to the 24 returned values, as a fraction of each sensor's
+        range (:data:`~thesislib.robot.sensors.SENSOR_RANGES`), >= 0.
+    cpg : CPGParams
+        CPG initial state and parameters (Table 4.2).
+    """
+
+    random_phase: bool = False
+    control_noise: float = 0.0
+    sensor_noise: float = 0.0
+    cpg: CPGParams = TABLE_4_2
+
+    def __post_init__(self):
+        for name in ("control_noise", "sensor_noise"):
+            v = getattr(self, name)
+            if not np.isfinite(v) or v < 0:
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+
+
+def _check_noise(terrain_noise: float) -> float:
+    v = float(terrain_noise)
+    if not np.isfinite(v) or v < 0:
+        raise ValueError(f"terrain_noise must be a finite number >= 0, got {terrain_noise!r}")
+    return v
+
+
+def _n_threads(n_threads: int | None) -> int:
+    if n_threads is None:
+        n_threads = int(os.environ.get("THESIS_SIM_THREADS", 0)) or (os.cpu_count() or 1)
+    if int(n_threads) != n_threads or n_threads < 1:
+        raise ValueError(f"n_threads must be a positive integer, got {n_threads!r}")
+    return int(n_threads)
+
+
+def _draw(terrain: str, std: float, seed: int, options: RunOptions, base: _Base) -> dict:
+    """Every random quantity of one run, drawn in a fixed order from its seed."""
+    rng = np.random.default_rng(seed)
+    out = {"features": terrain_noise(terrain, std, seed=rng)}
+    out["field"] = int(rng.integers(N_FIELDS))
+    rad = START_RADIUS * np.sqrt(rng.random())
+    ang = 2 * np.pi * rng.random()
+    out["xy"] = np.array([rad * np.cos(ang), rad * np.sin(ang)])
+    out["heading"] = 2 * np.pi * rng.random()
+    phase_rng, ctrl_rng = rng.spawn(2)
+    out["warmup"] = 0
+    if options.random_phase:
+        period = _period(options.cpg)
+        out["warmup"] = 30 + int(phase_rng.integers(int(np.ceil(period))))
+    out["ctrl_noise"] = (
+        ctrl_rng.standard_normal((N_SAMPLES, 18)) * options.control_noise
+        if options.control_noise > 0
+        else None
+    )
+    return out
+
+
+def draw_runs(
+    terrain: str,
+    seeds: np.ndarray,
+    terrain_noise: float = 0.0,
+    *,
+    options: RunOptions | None = None,
+    features: np.ndarray | None = None,
+) -> tuple[list[dict], np.ndarray, dict[str, np.ndarray]]:
+    """The random draws, raw terrain features and floor parameters of runs (seeds (n,), uint64).
+
+    Returns ``(draws, features, physics)``: one dict per run of everything random (noised
+    features, field, start pose, CPG warm-up, control noise), the features (n, 5) and their
+    :func:`~thesislib.sim.physics.terrain_physics`, what :meth:`Runner.run` takes. ``features``
+    (n, 5) overrides the noised features (the seeds still fix the rest).
+    """
+    check_terrain(terrain)
+    std = _check_noise(terrain_noise)
+    options = options or RunOptions()
+    seeds = np.asarray(seeds, dtype=np.uint64).reshape(-1)
+    n = len(seeds)
+    base = _base()
+    draws = [_draw(terrain, std, int(s), options, base) for s in seeds]
+    feats = np.stack([d["features"] for d in draws])
+    if features is not None:
+        features = np.asarray(features, dtype=float)
+        if features.shape != (n, 5):
+            raise ValueError(f"features must have shape ({n}, 5), got {features.shape}")
+        feats = features.copy()
+    return draws, feats, terrain_physics(feats)
+
+
+@functools.cache
+def _period(cpg: CPGParams) -> float:
+    return cpg_period(cpg)
+
+
+@functools.cache
+def _commands(cpg: CPGParams, warmup: int) -> np.ndarray:
+    return tripod_commands(cpg_outputs(N_SAMPLES, cpg, warmup=warmup), cpg)
+
+
+def _targets(commands: np.ndarray, base: _Base) -> np.ndarray:
+    """Per-physics-step joint targets from 10 Hz commands: held, rate limited to the servo speed.
+
+    Parameters
+    ----------
+    commands : ndarray, shape (b, N_SAMPLES, 18)
+
+    Returns
+    -------
+    ndarray, shape (b, N_STEPS, 18), radians
+    """
+    goal = motor_to_angle(commands, base.ctrl_low, base.ctrl_high)
+    b = goal.shape[0]
+    out = np.empty((b, N_STEPS, goal.shape[2]))
+    cur = np.broadcast_to(base.home_ctrl, goal[:, 0].shape).copy()
+    dmax = MAX_JOINT_SPEED * DT
+    for k in range(N_SAMPLES):
+        g = goal[:, k]
+        for j in range(CONTROL_INTERVAL):
+            cur += np.clip(g - cur, -dmax, dmax)
+            out[:, k * CONTROL_INTERVAL + j] = cur
+    return out
+
+
+@dataclass(frozen=True)
+class PreparedBatch:
+    """The inputs of one ``mujoco.rollout`` call, set up by :meth:`Runner.prepare`.
+
+    Attributes
+    ----------
+    draws : list of dict
+        The runs' random draws (:func:`draw_runs`).
+    physics : dict of str -> ndarray (b,)
+        Their floor parameters (:func:`~thesislib.sim.physics.terrain_physics`).
+    models : list of mujoco.MjModel
+        One model per run, floor and heightfield set.
+    init : ndarray, shape (b, nstate)
+        Initial full-physics states.
+    ctrl : ndarray, shape (b or 1, N_STEPS, 18)
+        Joint targets after every physics step (one row shared by all runs when it can be).
+    """
+
+    draws: list
+    physics: dict = field(repr=False)
+    models: list = field(repr=False)
+    init: np.ndarray = field(repr=False)
+    ctrl: np.ndarray = field(repr=False)
+
+
+class Runner:
+    """A pool of models, datas and output buffers for rollout batches of up to ``batch`` runs.
+
+    What :func:`simulate` runs on. :meth:`run` = :meth:`prepare` (each model's floor and
+    heightfield, the initial states, the controls) + :meth:`rollout` (``mujoco.rollout`` alone)
+    + the failure checks and the 10 Hz sampling. ``n_threads`` defaults as in :func:`simulate`
+    and does not change the results. Use as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(self, batch: int, n_threads: int | None = None, *, base: _Base | None = None):
+        base = _base() if base is None else base
+        nthread = _n_threads(n_threads)
+        self.base = base
+        self.models = [_copy_model(base.model) for _ in range(batch)]
+        self.datas = [mujoco.MjData(base.model) for _ in range(nthread)]
+        self.state = np.empty((batch, N_STEPS, base.nstate))
+        self.sens = np.empty((batch, N_STEPS, base.model.nsensordata))
+        self.tmp = mujoco.MjData(base.model)
+        self.pool = mj_rollout.Rollout(nthread=nthread) if nthread > 1 else None
+
+    def close(self) -> None:
+        """Free the rollout threads (the runner can still run, on one thread)."""
+        if self.pool is not None:
+            self.pool.close()
+            self.pool = None
+
+    def __enter__(self) -> Runner:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def run(self, draws: list[dict], phys: dict, options: RunOptions | None = None):
+        """Simulate a batch: ``(values (b, 100, 24) float32, extras dict, reasons (b,) int8)``.
+
+        ``draws`` and ``phys`` as :func:`draw_runs` gives them; ``reasons`` as in
+        :attr:`SimResult.reasons` (failed runs' values are returned too).
+        """
+        batch = self.prepare(draws, phys, options)
+        state, sens = self.rollout(batch)
+        return self._postprocess(draws, phys, state, sens)
+
+    def prepare(
+        self, draws: list[dict], phys: dict, options: RunOptions | None = None
+    ) -> PreparedBatch:
+        """Set up the models, initial states and controls of a batch (no stepping)."""
+        options = options or RunOptions()
+        base = self.base
+        b = len(draws)
+        if b > len(self.models):
+            raise ValueError(f"batch of {b} runs exceeds the runner's {len(self.models)} models")
+        models = self.models[:b]
+        init = np.empty((b, base.nstate))
+        for i, (m, d) in enumerate(zip(models, draws, strict=True)):
+            m.geom_friction[base.floor, 0] = phys["friction"][i]
+            m.geom_solref[base.floor] = (phys["timeconst"][i], phys["dampratio"][i])
+            amp = float(phys["amplitude"][i])
+            scale = amp / base.elevation
+            m.hfield_data[:] = base.fields[d["field"]].reshape(-1) * scale
+            init[i] = self._initial_state(d, base.fields[d["field"]], amp)
+        # controls: shared when every run has the thesis's fixed start and no noise
+        same = all(d["warmup"] == draws[0]["warmup"] and d["ctrl_noise"] is None for d in draws)
+        if same:
+            cmd = _commands(options.cpg, draws[0]["warmup"])[None]
+        else:
+            cmd = np.stack(
+                [
+                    _commands(options.cpg, d["warmup"])
+                    + (0.0 if d["ctrl_noise"] is None else d["ctrl_noise"])
+                    for d in draws
+                ]
+            )
+        ctrl = _targets(cmd, base)
+        return PreparedBatch(draws=draws, physics=phys, models=models, init=init, ctrl=ctrl)
+
+    def rollout(self, batch: PreparedBatch) -> tuple[np.ndarray, np.ndarray]:
+        """``mujoco.rollout`` of a prepared batch, nothing else: ``(state, sensordata)`` after
+        every step, shapes (b, N_STEPS, nstate) and (b, N_STEPS, nsensordata), views of the
+        runner's buffers (overwritten by the next batch)."""
+        b = len(batch.models)
+        state, sens = self.state[:b], self.sens[:b]
+        args = (batch.models, self.datas, batch.init, batch.ctrl)
+        if self.pool is not None:
+            self.pool.rollout(*args, state=state, sensordata=sens, nstep=N_STEPS)
+        else:
+            mj_rollout.rollout(*args, state=state, sensordata=sens, nstep=N_STEPS)
+        return state, sens
+
+    def _initial_state(self, draw: dict, field01: np.ndarray, amp: float) -> np.ndarray:
+        base, d = self.base, self.tmp
+        mujoco.mj_resetData(base.model, d)
+        q = base.home_qpos.copy()
+        x, y = draw["xy"]
+        r0, r1, c0, c1 = _cells_near(base, x, y, 0.3)
+        ground = float(field01[r0:r1, c0:c1].max()) * amp
+        q[0:3] = (x, y, ground + STAND_HEIGHT)
+        h = draw["heading"]
+        q[3:7] = (np.cos(h / 2), 0.0, 0.0, np.sin(h / 2))
+        d.qpos[:] = q
+        out = np.empty(base.nstate)
+        mujoco.mj_getState(base.model, d, out, _STATE_SPEC)
+        return out
+
+    def _postprocess(self, draws, phys, state, sens):
+        base = self.base
+        reasons = check_runs(base, draws, phys["amplitude"], state, sens)
+        s = sens[:, np.arange(CONTROL_INTERVAL - 1, N_STEPS, CONTROL_INTERVAL)]
+        values = s[:, :, base.sensor_cols].astype(np.float32)
+        values[:, :, N_ANGLES:] = np.clip(values[:, :, N_ANGLES:] / base.weight, 0.0, 1.0)
+        extras = {k: s[:, :, c].astype(np.float32) for k, c in base.extra_cols.items()}
+        return values, extras, reasons
+
+
+def _copy_model(model: mujoco.MjModel) -> mujoco.MjModel:
+    import copy
+
+    return copy.copy(model)

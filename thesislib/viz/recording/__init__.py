@@ -1,0 +1,41 @@
+"""Rerun recordings (``.rrd``): gait sessions per terrain, and a network's training and pruning.
+
+The thesis had a GUI that drew the network and its training live (section 3.3). Here the same
+views are rerun recordings, replayed with ``rerun path.rrd``:
+
+- :mod:`~thesislib.viz.recording.rrd` streams, atomic files, :func:`read_rrd`, :func:`logged`;
+- :mod:`~thesislib.viz.recording.training_views` :func:`record_training`,
+  :func:`record_pruning`, :func:`record_xor_views`;
+- :mod:`~thesislib.viz.recording.gait` :func:`record_gait`;
+- ``python -m thesislib.viz.recording`` (``make recordings``) writes them all.
+
+The network drawing is :func:`thesislib.viz.network.network_lines` (re-exported here, with
+:func:`~thesislib.viz.network.network_layout`).
+"""
+
+from pathlib import Path
+
+from ...config import recordings_dir
+from ..network import network_layout, network_lines
+from .gait import record_gait
+from .rrd import logged, read_rrd
+from .training_views import record_pruning, record_training, record_xor_views
+
+__all__ = [
+    "RECORDINGS_DIR",
+    "read_rrd",
+    "logged",
+    "network_layout",
+    "network_lines",
+    "record_training",
+    "record_pruning",
+    "record_xor_views",
+    "record_gait",
+]
+
+
+def __getattr__(name: str) -> Path:
+    # RECORDINGS_DIR: $THESIS_RECORDINGS_DIR or recordings/, read when accessed
+    if name == "RECORDINGS_DIR":
+        return recordings_dir()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

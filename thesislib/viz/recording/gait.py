@@ -1,0 +1,214 @@
+"""Rerun recording of one simulated gait session: :func:`record_gait`.
+
+The robot's bodies moving over the terrain (3D), the 18 joint angles, 6 foot contacts and the 2
+CPG outputs as time series on the ``sim_time`` timeline, the terrain name, its (noised)
+features and the run's seed as static text.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .rrd import finish, send_series, stream
+
+__all__ = ["record_gait"]
+
+#: Table 4.1's grouping of the sensors, for entity paths and the blueprint.
+_SENSOR_GROUP = {"T": "angles/thoraco_TC", "C": "angles/coxa_CTr", "F": "angles/femur_FTi"}
+
+
+def _sensor_entity(name: str) -> str:
+    if name.startswith("A"):
+        return f"sensors/{_SENSOR_GROUP[name[1]]}/{name}"
+    return f"sensors/foot_contact/{name}"
+
+
+def _wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
+    """MuJoCo quaternions are (w, x, y, z); rerun's are (x, y, z, w)."""
+    q = np.asarray(q)
+    return np.concatenate([q[..., 1:], q[..., :1]], axis=-1)
+
+
+def _quat_rotate(q_wxyz: np.ndarray, v: np.ndarray) -> np.ndarray:
+    import mujoco
+
+    out = np.empty(3)
+    mujoco.mju_rotVecQuat(out, np.asarray(v, dtype=float), np.asarray(q_wxyz, dtype=float))
+    return out
+
+
+def _terrain_colour(terrain: str) -> np.ndarray:
+    import matplotlib
+
+    from ...terrains import TERRAIN_NAMES
+
+    rgb = matplotlib.colormaps["tab20"](TERRAIN_NAMES.index(terrain) / 14)[:3]
+    return np.array(rgb)
+
+
+def _hfield_mesh(model, geom: int, colour: np.ndarray):
+    """Vertices (nrow*ncol, 3), triangles and height-shaded colours of a heightfield geom."""
+    hf = int(model.geom_dataid[geom])
+    nrow, ncol = int(model.hfield_nrow[hf]), int(model.hfield_ncol[hf])
+    rx, ry, elev, _ = model.hfield_size[hf]
+    z = np.asarray(model.hfield_data[model.hfield_adr[hf] : model.hfield_adr[hf] + nrow * ncol])
+    z = z.reshape(nrow, ncol) * elev
+    gx, gy = np.meshgrid(np.linspace(-rx, rx, ncol), np.linspace(-ry, ry, nrow))
+    verts = np.column_stack([gx.ravel(), gy.ravel(), z.ravel()]) + model.geom_pos[geom]
+    r, c = np.meshgrid(np.arange(nrow - 1), np.arange(ncol - 1), indexing="ij")
+    a = (r * ncol + c).ravel()
+    tris = np.concatenate(
+        [np.column_stack([a, a + 1, a + ncol]), np.column_stack([a + 1, a + ncol + 1, a + ncol])]
+    )
+    span = max(float(z.max() - z.min()), 1e-9)
+    shade = 0.55 + 0.45 * ((z.ravel() - z.min()) / span)
+    colours = (np.clip(colour[None] * shade[:, None], 0, 1) * 255).astype(np.uint8)
+    return verts, tris.astype(np.uint32), colours
+
+
+def _log_geoms(rec, model, body_entity) -> None:
+    """Each robot geom once, static, in its body's frame (visual shapes)."""
+    import mujoco
+    import rerun as rr
+
+    for g in range(model.ngeom):
+        body = int(model.geom_bodyid[g])
+        if body == 0:
+            continue
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
+        gtype, size = int(model.geom_type[g]), model.geom_size[g]
+        pos, quat = model.geom_pos[g], model.geom_quat[g]
+        rgba = (np.asarray(model.geom_rgba[g]) * 255).astype(np.uint8)
+        entity = f"{body_entity[body]}/{name}"
+        if gtype == mujoco.mjtGeom.mjGEOM_BOX:
+            shape = rr.Boxes3D(
+                half_sizes=[size], centers=[pos], quaternions=[_wxyz_to_xyzw(quat)], colors=[rgba]
+            )
+        elif gtype == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            base = pos + _quat_rotate(quat, [0.0, 0.0, -size[1]])  # rerun: from base along +z
+            shape = rr.Capsules3D(
+                lengths=[2 * size[1]],
+                radii=[size[0]],
+                translations=[base],
+                quaternions=[_wxyz_to_xyzw(quat)],
+                colors=[rgba],
+            )
+        elif gtype == mujoco.mjtGeom.mjGEOM_SPHERE:
+            shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], centers=[pos], colors=[rgba])
+        else:
+            continue
+        rec.log(entity, shape, static=True)
+
+
+def record_gait(
+    terrain: str,
+    path: str | Path,
+    seed: int = 0,
+    terrain_noise: float = 0.0,
+    run: int = 0,
+    recording_id: str | None = None,
+) -> np.ndarray:
+    """Record one simulated run on ``terrain`` to a rerun file.
+
+    The run is ``simulate(terrain, run + 1, terrain_noise, seed)``'s run ``run``: the same
+    seeds, model and controls, so the logged sensor values are the stored ones.
+
+    Logged: the heightfield (static mesh coloured by terrain), every robot geom (static, in
+    its body's frame) and each body's pose after every physics step (``sim_time``, int64 ns),
+    the 24 sensors of Table 4.1 at 10 Hz grouped like the table (``sensors/angles/...``,
+    ``sensors/foot_contact/...``), the CPG outputs (``cpg/o1``, ``cpg/o2``), and the terrain
+    name, its noised features and the run's seed (``run/info``, static).
+
+    Returns
+    -------
+    ndarray, shape (100, 24), float32
+        The run's sensor values, as :func:`thesislib.sim.simulate` returns them.
+
+    Raises
+    ------
+    ValueError
+        For an unknown terrain, or if the run failed (it would not be in the stored data).
+    """
+    import mujoco
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+    from ...sim import DROP_REASONS, SENSOR_NAMES, simulate_run
+    from ...terrains import FEATURE_NAMES
+
+    traj = simulate_run(terrain, terrain_noise, seed=seed, run=run)
+    res = traj.result
+    if res.dropped:
+        reason = DROP_REASONS[int(res.reasons[0]) - 1]
+        raise ValueError(f"run {run} of {terrain} (seed {seed}) failed ({reason}); pick another")
+    values = res.values[0]
+    model = traj.model
+    path = Path(path)
+    rec = stream("thesislib_gait", path, recording_id or f"gait-{terrain}-{seed}-{run}")
+
+    groups = [rrb.TimeSeriesView(origin=f"sensors/{g}", name=g) for g in _SENSOR_GROUP.values()]
+    groups.append(rrb.TimeSeriesView(origin="sensors/foot_contact", name="foot contacts"))
+    groups.append(rrb.TimeSeriesView(origin="cpg", name="CPG outputs"))
+    rec.send_blueprint(
+        rrb.Blueprint(
+            rrb.Horizontal(
+                rrb.Vertical(
+                    rrb.Spatial3DView(origin="world", name=f"AMOS II on {terrain}"),
+                    rrb.TextDocumentView(origin="run/info", name="run"),
+                    row_shares=[4, 1],
+                ),
+                rrb.Vertical(*groups),
+                column_shares=[3, 2],
+            ),
+            collapse_panels=True,
+        )
+    )
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    feats = ", ".join(f"{n} {v:.4g}" for n, v in zip(FEATURE_NAMES, res.features[0], strict=True))
+    info = (
+        f"terrain: {terrain}\nterrain noise std_p: {terrain_noise}\nseed: {seed}, run {run} "
+        f"(run seed {int(res.run_seed[0])})\nnoised raw features: {feats}"
+    )
+    rec.log("run/info", rr.TextDocument(info), static=True)
+
+    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+    verts, tris, colours = _hfield_mesh(model, floor, _terrain_colour(terrain))
+    rec.log(
+        "world/terrain",
+        rr.Mesh3D(vertex_positions=verts, triangle_indices=tris, vertex_colors=colours),
+        static=True,
+    )
+    body_entity = {
+        b: f"world/robot/{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or b}"
+        for b in range(1, model.nbody)
+    }
+    _log_geoms(rec, model, body_entity)
+
+    # body poses after every physics step, from the stored trajectory (forward kinematics)
+    data = mujoco.MjData(model)
+    n = len(traj.qpos)
+    xpos = np.empty((n, model.nbody, 3))
+    xquat = np.empty((n, model.nbody, 4))
+    for k in range(n):
+        data.qpos[:] = traj.qpos[k]
+        mujoco.mj_kinematics(model, data)
+        xpos[k], xquat[k] = data.xpos, data.xquat
+    t_ns = np.rint(traj.time * 1e9).astype(np.int64)
+    sim_time = lambda t: rr.TimeColumn("sim_time", duration=np.asarray(t, "timedelta64[ns]"))  # noqa: E731
+    for b, entity in body_entity.items():
+        rec.send_columns(
+            entity,
+            indexes=[sim_time(t_ns)],
+            columns=rr.Transform3D.columns(
+                translation=xpos[:, b], quaternion=_wxyz_to_xyzw(xquat[:, b])
+            ),
+        )
+    t_samples = t_ns[traj.sample_steps]
+    for j, name in enumerate(SENSOR_NAMES):
+        send_series(rec, _sensor_entity(name), sim_time, t_samples, values[:, j])
+    for j in range(2):
+        send_series(rec, f"cpg/o{j + 1}", sim_time, t_samples, traj.cpg[:, j])
+    finish(rec, path)
+    return values
