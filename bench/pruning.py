@@ -7,8 +7,9 @@ Both runs use the protocols of the notebook (``thesislib.pruning.MNIST_PROTOCOL`
    (initial 10 dense epochs included) -- target <= 180 s on the project's 2-core machine, ending
    at <= 260 live synapses with the required validation accuracy 0.89 held. The peer measured
    in the same run is one dense training epoch of the same network, so the run is also printed
-   as "dense-epoch equivalents" (comparable between machines).
-2. XOR [2, 100, 1] -- target <= 20 s, ending at a structure of at most [2, 3, 1].
+   as "dense-epoch equivalents" (comparable between machines). The pruned network, compacted,
+   must predict the 10,000 test images >= 3x faster than the full one.
+2. XOR [2, 100, 1] -- target <= 20 s, ending at [2, 2, 1] with <= 6 synapses, test >= 0.97.
 
 Run: ``.venv/bin/python bench/pruning.py [--criterion weight_change] [--seeds 0] [--skip-mnist]``
 (needs the MNIST files, ``THESIS_MNIST_DIR``). Exits 1 when a target is missed.
@@ -20,16 +21,21 @@ import argparse
 import sys
 import time
 
+import numpy as np
 from threadpoolctl import threadpool_limits
 
 from thesislib import pruning
+from thesislib.experiments.timing import median_time
 from thesislib.pruning import MNIST_PROTOCOL, XOR_PROTOCOL
 from thesislib.xor_mnist import load_mnist, make_xor, train_val_test_split
 
 MNIST_TARGET_S = 180.0
 MNIST_TARGET_SYNAPSES = 260
+MNIST_TARGET_SPEEDUP = 3.0
 XOR_TARGET_S = 20.0
-XOR_TARGET_HIDDEN = 3
+XOR_TARGET_HIDDEN = 2
+XOR_TARGET_SYNAPSES = 6
+XOR_TARGET_TEST = 0.97
 
 
 def run_xor(seed: int) -> tuple[float, pruning.PruningResult]:
@@ -53,14 +59,21 @@ def main(argv=None) -> int:
     with threadpool_limits(limits=1):
         for seed in args.seeds:
             secs, res = run_xor(seed)
-            hit = secs <= XOR_TARGET_S and res.structure[1] <= XOR_TARGET_HIDDEN
+            hit = (
+                secs <= XOR_TARGET_S
+                and res.structure[1] <= XOR_TARGET_HIDDEN
+                and res.n_synapses <= XOR_TARGET_SYNAPSES
+                and res.test_accuracy >= XOR_TARGET_TEST
+            )
             ok &= hit
             print(
                 f"XOR   seed {seed}: {secs:6.2f} s (target <= {XOR_TARGET_S:.0f} s, ratio "
                 f"{secs / XOR_TARGET_S:.3f}); {res.structure}, {XOR_PROTOCOL.dense_synapses} -> "
                 f"{res.n_synapses} synapses "
-                f"(target <= [2, {XOR_TARGET_HIDDEN}, 1]), {len(res.history) - 1} steps, val "
-                f"{res.validation_accuracy:.4f}, test {res.test_accuracy:.4f}  "
+                f"(target [2, {XOR_TARGET_HIDDEN}, 1], <= {XOR_TARGET_SYNAPSES}), "
+                f"{len(res.history) - 1} steps, val "
+                f"{res.validation_accuracy:.4f}, test {res.test_accuracy:.4f} (target >= "
+                f"{XOR_TARGET_TEST})  "
                 f"{'OK' if hit else 'MISS'}"
             )
         if args.skip_mnist:
@@ -79,8 +92,19 @@ def main(argv=None) -> int:
             )  # fmt: skip
             secs = time.perf_counter() - t0
             h = res.history
+            small = res.network.compact()
+            X_small = np.ascontiguousarray(Xte[:, small.input_indices])
+            full = res.initial_network
+            speedup = median_time(lambda f=full: f.predict(Xte), 15) / median_time(
+                lambda s=small, x=X_small: s.predict(x), 15
+            )
             held = res.validation_accuracy >= MNIST_PROTOCOL.required_accuracy
-            hit = secs <= MNIST_TARGET_S and res.n_synapses <= MNIST_TARGET_SYNAPSES and held
+            hit = (
+                secs <= MNIST_TARGET_S
+                and res.n_synapses <= MNIST_TARGET_SYNAPSES
+                and held
+                and speedup >= MNIST_TARGET_SPEEDUP
+            )
             ok &= hit
             print(
                 f"MNIST seed {seed} ({args.criterion}): {secs:6.1f} s (target <= "
@@ -90,8 +114,9 @@ def main(argv=None) -> int:
                 f"{res.n_synapses} synapses (target <= {MNIST_TARGET_SYNAPSES}), "
                 f"{len(h) - 1} steps, {int(h['epochs to retrain'].sum())} retraining epochs, "
                 f"val {res.validation_accuracy:.4f} (required "
-                f"{MNIST_PROTOCOL.required_accuracy}), test {res.test_accuracy:.4f}  "
-                f"{'OK' if hit else 'MISS'}"
+                f"{MNIST_PROTOCOL.required_accuracy}), test {res.test_accuracy:.4f}; pruned "
+                f"net predicts {speedup:.1f}x faster than the full one (target >= "
+                f"{MNIST_TARGET_SPEEDUP:.0f}x)  {'OK' if hit else 'MISS'}"
             )
     return 0 if ok else 1
 

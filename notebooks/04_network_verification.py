@@ -30,7 +30,9 @@ import pandas as pd
 
 from thesislib.config import get_scale
 from thesislib.experiments.verification import (
+    KITT_LABELS,
     MNIST_SETTINGS,
+    SKLEARN_LABEL,
     XOR_SETTINGS,
     table_5_1,
     verification_run,
@@ -62,8 +64,10 @@ save_figure(fig, "fig3.2_transfer_functions")
 
 # %% [markdown]
 # ## Fig 3.11: the XOR data set
-# 2 x 1000 points in the unit square (section 3.4.3); class 1 is split half-and-half between
-# its two quadrants, points of different classes are at least 0.001 apart.
+# 2 x 1000 points in the unit square (section 3.4.3): class 1 ("red") half-and-half in the two
+# corners beyond the lines x2 - x1 = +-0.5, class 0 in the band between them, so that "it is
+# possible to separate the classes using two lines"; points of different classes are at least
+# 0.001 apart.
 
 # %%
 X_xor, y_xor = make_xor(seed=0)
@@ -81,7 +85,9 @@ save_figure(fig, "fig3.11_xor_data")
 # ## Training both networks
 # `scale.observations` runs per data set and network (thesis: 10), each with its own seed;
 # XOR is redrawn per run (1000 training, 500 validation, 500 test points), MNIST is the thesis's
-# 50k/10k/10k split (a prefix subset at quick scale). Cached under `data/verification/`.
+# 50k/10k/10k split (a prefix subset at quick scale). kitt_nn is trained twice with the same
+# seeds: with the thesis code's N(0, 1) initial weights (the thesis protocol) and with the
+# network's default, N(0, 1/n_in). Cached under `data/verification/`.
 
 # %%
 xor_curves, xor_f1 = verification_run(XOR_SETTINGS, scale, epochs=scale.xor_epochs)
@@ -93,16 +99,21 @@ print(f"XOR {XOR_SETTINGS}, MNIST {MNIST_SETTINGS}")
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+nets = {
+    KITT_LABELS["normal"]: "tab:green",
+    KITT_LABELS["scaled"]: "tab:blue",
+    SKLEARN_LABEL: "tab:orange",
+}
 for ax, curves, title in ((axes[0], xor_curves, "XOR"), (axes[1], mnist_curves, "MNIST")):
-    for net, colour in (("kitt_nn", "tab:blue"), ("sklearn", "tab:orange")):
+    for net, colour in nets.items():
         g = curves[curves.net == net].groupby("epoch")["val_accuracy"]
         m, s = g.mean(), g.std().fillna(0)
-        label = "kitt_nn" if net == "kitt_nn" else "scikit-learn MLPClassifier"
+        label = "scikit-learn MLPClassifier" if net == SKLEARN_LABEL else net
         ax.plot(m.index, m.values, color=colour, label=label)
         ax.fill_between(m.index, m - s, m + s, color=colour, alpha=0.25)
     ax.set(xlabel="epoch", ylabel="validation accuracy", title=title, ylim=(0, 1.02))
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
+    ax.legend(loc="lower right", fontsize=8)
 fig.suptitle(f"Fig 5.1: learning progress ({scale.observations} observations, mean +- std)")
 fig.tight_layout()
 save_figure(fig, "fig5.1_accuracy_per_epoch")
@@ -117,7 +128,10 @@ final.groupby(["dataset", "net"])["val_accuracy"].agg(["mean", "std", "min", "ma
 
 # %% [markdown]
 # ## Table 5.1: per-class F1 on the MNIST test set
-# Mean over the observations (thesis: kitt 0.92 average, sknn 0.93).
+# Mean over the observations, with the std over the observations of the average F1 (thesis:
+# kitt 0.92 average, sknn 0.93). The thesis protocol (N(0, 1) weights) and the network's
+# default initialisation are both shown; see the measured answer below for why the thesis
+# protocol stays under the thesis's 0.92 here.
 
 # %%
 table = table_5_1(mnist_f1)
@@ -132,11 +146,11 @@ table
 # %%
 times = mnist_curves.dropna(subset=["seconds"]).groupby("net")["seconds"].agg(["mean", "std"])
 fig, ax = plt.subplots(figsize=(5, 4))
-labels = ["kitt_nn", "scikit-learn\nMLPClassifier"]
+order = [KITT_LABELS["scaled"], SKLEARN_LABEL]
 ax.bar(
-    labels,
-    times.loc[["kitt_nn", "sklearn"], "mean"],
-    yerr=times.loc[["kitt_nn", "sklearn"], "std"].fillna(0),
+    ["kitt_nn", "scikit-learn\nMLPClassifier"],
+    times.loc[order, "mean"],
+    yerr=times.loc[order, "std"].fillna(0),
     color=["tab:blue", "tab:orange"],
     capsize=6,
 )

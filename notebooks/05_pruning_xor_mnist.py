@@ -12,6 +12,7 @@
 
 # %%
 import time
+from dataclasses import replace
 
 import matplotlib.pyplot as plt
 from threadpoolctl import threadpool_limits
@@ -36,10 +37,12 @@ print(MNIST_PROTOCOL)
 # Parameters as in the thesis: required validation accuracy 0.9, percentile levels
 # [50, 20, 5, 0], learning rate 0.5. The thesis states no batch size here; we update after
 # every sample (batch 1) because this project's network sums the mini-batch gradient (Eq 3.8),
-# and with batches of 10 a [2, 100, 1] sigmoid net saturates at lr 0.5 (see `XOR_PROTOCOL`).
-# Each observation draws its own XOR data (seed = observation) split
-# 50/25/25 into training, validation and test data, and its own initial weights. After the
-# loop the minimal structure is retrained (`final_epochs`), which changes no synapse.
+# and with batches of 10 a [2, 100, 1] sigmoid net diverges at lr 0.5 (see `XOR_PROTOCOL`).
+# Retraining follows the thesis's code: a candidate below the requirement is retrained up to
+# 100 epochs, giving up after 10 without improvement; an accepted one is trained on while its
+# validation accuracy still improves, so the kept net is the best its structure reaches.
+# Each observation draws its own XOR data (seed = observation) split 50/25/25 into training,
+# validation and test data, and its own initial weights (N(0, 1/n_in), the network's default).
 
 # %%
 xor_runs = []
@@ -58,6 +61,18 @@ for obs in range(scale.pruning_observations):
 xor_summary = study.xor_summary_table(xor_runs)
 save_table(xor_summary, "pruning_xor_minimal_structures")
 xor_summary
+
+
+# %% [markdown]
+# ## Fig 3.12a: the minimal XOR networks that pruning found
+# Two of the observations' minimal networks, compacted, and the two lines their hidden neurons
+# draw in the input plane: the structure the thesis expects ("two lines in 2D space").
+
+# %%
+xor_datasets = [make_xor(seed=obs) for obs in range(len(xor_runs))]
+fig = study.minimal_xor_figure(xor_runs, xor_datasets)
+save_figure(fig, "fig3.12_minimal_xor_networks")
+plt.show()
 
 
 # %% [markdown]
@@ -86,7 +101,8 @@ plt.show()
 # %% [markdown]
 # ## MNIST: [784, 15, 10] (section 5.2.2)
 # Required validation accuracy 0.89, learning rate 0.1, levels [50, 35, 20, 10, 5, 0], 10
-# epochs of dense training, retraining for at most 20 epochs per step. Initial weights are
+# epochs of dense training, retraining as for XOR (up to 100 epochs, patience 10, then on while
+# the validation accuracy improves). Initial weights are
 # N(0, 1/784) rather than the thesis code's N(0, 1) (see `MNIST_PROTOCOL`). Quick scale uses
 # the first `scale.mnist_train` / `mnist_val` / `mnist_test` images.
 
@@ -171,6 +187,41 @@ print("most connected pixels:")
 table.sort_values("connections", ascending=False).head(8)
 
 # %% [markdown]
+# ## Fig 3.14: a '5' traced through the pruned network
+# Which pixels of a test image of a 5 can reach the output neuron '5' at all, and how the
+# surviving paths weigh them.
+
+# %%
+fig = study.traced_digit_figure(mnist_runs[0], Xte, yte, digit=5)
+save_figure(fig, "fig3.14_traced_digit_5")
+plt.show()
+
+# %% [markdown]
+# ## Do different starting structures end at the same minimal structure?
+# The thesis's open question (section 5.2.2), for MNIST: [784, 15, 10], [784, 30, 10] and
+# [784, 50, 10], `scale.pruning_criterion_observations` seeds each, the same protocol otherwise.
+# For every pair of runs: the surviving input pixels (overlap, Jaccard index) and the hidden
+# neurons left.
+
+# %%
+starts = {"[784, 15, 10]": mnist_runs[: scale.pruning_criterion_observations]}
+for hidden in (30, 50):
+    proto = replace(MNIST_PROTOCOL, structure=(784, hidden, 10))
+    starts[f"[784, {hidden}, 10]"] = study.mnist_protocol_runs(
+        scale, n=scale.pruning_criterion_observations, protocol=proto
+    )
+pairs = study.structure_comparison(starts)
+save_table(pairs, "pruning_mnist_starting_structures")
+summary = (
+    pairs.assign(same_start=pairs["start a"] == pairs["start b"])
+    .groupby("same_start")[["jaccard", "shared pixels"]]
+    .agg(["mean", "min", "max"])
+)
+print({k: [str(r.structure) for r in v] for k, v in starts.items()})
+summary
+
+
+# %% [markdown]
 # ## Weight change against magnitude against random removal
 # The same loop, parameters and data; only the removal criterion differs. Left: test accuracy
 # of every accepted network against its live synapses. Right: validation accuracy right after
@@ -211,8 +262,8 @@ speed
 # ## Summary
 # The loop keeps the required validation accuracy by construction (every accepted network meets
 # it; `tests/pruning/test_pruning.py` checks the invariants). On XOR it shrinks [2, 100, 1] to a few
-# hidden neurons (see the table above); the thesis reports [2, 2, 1] (6 synapses), which our
-# runs do not reach: the last accepted nets keep a third hidden neuron. On MNIST it removes far more
+# hidden neurons (see the table above): with the thesis's data layout (two lines separate the
+# classes) and its retraining rules it reaches the thesis's [2, 2, 1] with 6 synapses. On MNIST it removes far more
 # than the thesis's 92.9 %: mostly input pixels at the image border go first, and the pixels
 # that stay are the centre of the digit field (Fig 5.7). Weight change and weight magnitude end
 # close to each other; random removal, the control, stalls much earlier, so the criterion, not

@@ -3,6 +3,10 @@
 ``tests/reference/quick_reference.json`` holds the content hashes recorded before the package
 was reorganised (issue 10). A change that alters these results on purpose updates that file in
 the same commit and says why in its message; any other change must leave them as they are.
+
+Updates so far: issue 12 (Tables 5.1 and 5.2 only: Table 5.1 gained the default-initialisation
+row and the std column; Table 5.2 follows the thesis code's retraining, up to 100 epochs with
+patience 10). The sweep and the datasets are unchanged since issue 10.
 Content hashes cover every array's name, dtype, shape and bytes (npz files themselves carry
 zip timestamps).
 """

@@ -37,6 +37,7 @@ __all__ = [
     "sha256_file",
     "atomic_write",
     "atomic_write_text",
+    "atomic_path",
     "fingerprint",
     "arrays_hash",
     "entry_key",
@@ -100,6 +101,27 @@ def atomic_write(path: str | Path, writer: Callable[[BinaryIO], object]) -> Path
     IsADirectoryError
         If ``path`` is an existing folder.
     """
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            writer(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+    return Path(path)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """Yield a unique temporary path beside ``path`` for a writer that needs a file name (e.g.
+    rerun's ``save``); on a normal exit it is renamed over ``path``, on an error removed.
+
+    The temporary name is ``.tmp-<pid>-<random>-<name>`` in ``path``'s folder, so two writers
+    never share one and a killed writer's file is removed by the next write into the folder.
+
+    Raises
+    ------
+    IsADirectoryError
+        If ``path`` is an existing folder (checked before anything is written).
+    """
     path = Path(path)
     if path.is_dir():
         raise IsADirectoryError(f"cannot write {path}: it is a folder; give a file name")
@@ -107,15 +129,13 @@ def atomic_write(path: str | Path, writer: Callable[[BinaryIO], object]) -> Path
     _clean_stale_temporaries(path.parent)
     tmp = path.with_name(f".tmp-{os.getpid()}-{secrets.token_hex(4)}-{path.name}")
     try:
-        with open(tmp, "wb") as fh:
-            writer(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
+        yield tmp
+        if not tmp.exists():
+            raise FileNotFoundError(f"nothing was written for {path} (temporary {tmp.name})")
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
-    return path
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

@@ -5,6 +5,8 @@ Constants, each from the thesis's tables:
 - :data:`FEATURE_NAMES`, :data:`FEATURE_UPPER_LIMITS`: Table 4.3 (every range starts at 0).
 - :data:`TERRAIN_NAMES`, :data:`NORMALISED`: Table 4.4 (values normalised by Table 4.3's limits).
 - :data:`TERRAIN_NOISE_LEVELS`: the six ``std_p`` levels of the generated data (Table 4.5).
+- :data:`MAX_TERRAIN_NOISE`: the largest level accepted (1.0: a standard deviation of 100% of
+  each feature's upper limit; :func:`check_terrain_noise`).
 
 Functions:
 
@@ -20,6 +22,8 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
+from .checks import check_count, check_number, check_seed
+
 __all__ = [
     "FEATURE_NAMES",
     "FEATURE_UPPER_LIMITS",
@@ -28,7 +32,9 @@ __all__ = [
     "NORMALISED",
     "RAW",
     "TERRAIN_NOISE_LEVELS",
+    "MAX_TERRAIN_NOISE",
     "check_terrain",
+    "check_terrain_noise",
     "terrain_index",
     "terrain_features",
     "terrain_table",
@@ -100,12 +106,34 @@ RAW.setflags(write=False)
 #: Table 4.5: the terrain-noise levels ``std_p`` of the generated data.
 TERRAIN_NOISE_LEVELS: tuple[float, ...] = (0.0, 0.01, 0.03, 0.05, 0.1, 0.2)
 
+#: The largest terrain-noise level accepted: a standard deviation of 100% of each feature's
+#: upper limit (Table 4.3), five times the thesis's largest level (0.2). Beyond it the noised
+#: features are mostly clipped (:mod:`thesislib.sim.physics`) and the terrains meaningless.
+MAX_TERRAIN_NOISE = 1.0
+
 
 def check_terrain(name: str) -> str:
     """Return ``name`` if it is one of :data:`TERRAIN_NAMES`, else raise a ``ValueError``."""
     if not isinstance(name, str) or name not in TERRAIN_NAMES:
         raise ValueError(f"unknown terrain {name!r}; known terrains: {', '.join(TERRAIN_NAMES)}")
     return name
+
+
+def check_terrain_noise(std_p, name: str = "terrain_noise") -> float:
+    """``std_p`` as a float in ``[0, MAX_TERRAIN_NOISE]`` (0 to 1.0: the noise's standard
+    deviation as a fraction of each feature's upper limit, 1.0 = 100%), else a ``ValueError``
+    naming ``name`` (strings, NaN, negative and larger levels are refused)."""
+    return check_number(
+        std_p,
+        name,
+        0.0,
+        MAX_TERRAIN_NOISE,
+        hint=(
+            "it is the noise's standard deviation as a fraction of each feature's upper limit "
+            f"(Table 4.3; {MAX_TERRAIN_NOISE:g} = 100%, the thesis's levels are "
+            f"{TERRAIN_NOISE_LEVELS})"
+        ),
+    )
 
 
 def terrain_index(name: str) -> int:
@@ -165,7 +193,8 @@ def terrain_noise(
     name : str
         A terrain from :data:`TERRAIN_NAMES`.
     std_p : float
-        Standard-deviation fraction of each feature's upper limit, >= 0 (e.g. 0.1).
+        Standard-deviation fraction of each feature's upper limit, in ``[0, 1]`` (e.g. 0.1;
+        1.0 = a standard deviation of 100% of the upper limit, :data:`MAX_TERRAIN_NOISE`).
     n : int, optional
         Number of independent draws. ``None`` returns a single draw of shape (5,).
     seed : int or numpy.random.Generator
@@ -175,15 +204,20 @@ def terrain_noise(
     -------
     ndarray, shape (5,) or (n, 5)
         Raw feature values in :data:`FEATURE_NAMES` order.
+
+    Raises
+    ------
+    ValueError
+        For an unknown terrain, a noise level that is not a number in ``[0, 1]`` (named
+        ``terrain_noise``), a bad ``n`` or a seed that is not an integer or generator.
     """
     base = terrain_features(name, raw=True)
-    std_p = float(std_p)
-    if not np.isfinite(std_p) or std_p < 0:
-        raise ValueError(f"std_p must be a finite number >= 0, got {std_p!r}")
-    if n is not None and (int(n) != n or n < 0):
-        raise ValueError(f"n must be a non-negative integer, got {n!r}")
+    std_p = check_terrain_noise(std_p, "terrain_noise (std_p)")
+    if n is not None:
+        n = check_count(n, "n", minimum=0)
+    seed = check_seed(seed, generator=True)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-    shape = (5,) if n is None else (int(n), 5)
+    shape = (5,) if n is None else (n, 5)
     noise = rng.normal(0.0, 1.0, size=shape) * (FEATURE_UPPER_LIMITS * std_p)  # Eq 4.3
     return np.maximum(base + noise, 0.0)  # Eq 4.4, 4.5
 

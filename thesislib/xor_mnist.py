@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .checks import check_seed
 from .config import data_dir
 from .store import atomic_write, sha256_file
 
@@ -75,20 +76,26 @@ def make_xor(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The XOR data set of section 3.4.3 (Table 3.1, Fig 3.11).
 
-    Points are uniform in the unit square; class 1 lies in the quadrants (x1 < 0.5, x2 > 0.5)
-    and (x1 > 0.5, x2 < 0.5), class 0 in the other two, each class split half-and-half between
-    its two quadrants. Every point keeps ``min_distance / 2`` from the lines x1 = 0.5 and
-    x2 = 0.5, so points of different classes are at least ``min_distance`` apart.
+    Points are uniform in the unit square, laid out as the thesis describes its data: class 1
+    ("red") in two areas, the corners around (0, 1) and (1, 0) beyond the lines
+    x2 - x1 = +-0.5, half of its points in each; class 0 ("blue") in the band between the two
+    lines, around (0, 0) and (1, 1) (Table 3.1). "It is possible to separate the classes using
+    two lines", which is what the minimal [2, 2, 1] network of Fig 3.12a does. Every point
+    keeps ``min_distance / 2`` from both lines, so points of different classes are at least
+    ``min_distance`` apart (thesis: 0.001).
+
+    (A layout with the classes in the four quadrants, as this project first used, cannot be
+    separated by two lines: a [2, 2, 1] sigmoid net tops out at about 0.84 accuracy on it.)
 
     Parameters
     ----------
     seed : int
     n_per_class : int
-        Points per class (thesis: 1000); odd counts give the first quadrant one more point.
+        Points per class (thesis: 1000); an odd count gives the corner at (0, 1) one more.
     min_distance : float
         Smallest distance between points of different classes (thesis: 0.001).
     shuffle : bool
-        Shuffle the rows (otherwise ordered by class and quadrant).
+        Shuffle the rows (otherwise ordered by class and area).
 
     Returns
     -------
@@ -97,19 +104,24 @@ def make_xor(
     """
     if int(n_per_class) != n_per_class or n_per_class < 2:
         raise ValueError(f"n_per_class must be an integer >= 2, got {n_per_class!r}")
-    if not 0 <= min_distance < 1:
-        raise ValueError(f"min_distance must be in [0, 1), got {min_distance!r}")
-    rng = np.random.default_rng(seed)
-    half = min_distance / 2
-    lo, hi = (0.0, 0.5 - half), (0.5 + half, 1.0)
-    # (x1 range, x2 range, label) per quadrant, Table 3.1
-    quadrants = [(lo, lo, 0), (hi, hi, 0), (lo, hi, 1), (hi, lo, 1)]
+    if not 0 <= min_distance < 0.5:
+        raise ValueError(f"min_distance must be in [0, 0.5), got {min_distance!r}")
+    rng = np.random.default_rng(check_seed(seed))
+    gap = np.sqrt(2.0) * min_distance / 2  # in units of x2 - x1 (perpendicular distance / sqrt 2)
+    n1a = n_per_class // 2 + n_per_class % 2
+    # (area test on d = x2 - x1, count, label): corner (0, 1), corner (1, 0), the band
+    areas = [
+        (lambda d: d > 0.5 + gap, n1a, 1),
+        (lambda d: d < -0.5 - gap, n_per_class - n1a, 1),
+        (lambda d: np.abs(d) < 0.5 - gap, n_per_class, 0),
+    ]
     Xs, ys = [], []
-    for q, (r1, r2, label) in enumerate(quadrants):
-        n = n_per_class // 2 + (n_per_class % 2 if q % 2 == 0 else 0)
-        x1 = rng.uniform(r1[0], r1[1], n)
-        x2 = rng.uniform(r2[0], r2[1], n)
-        Xs.append(np.column_stack([x1, x2]))
+    for inside, n, label in areas:
+        got = np.empty((0, 2))
+        while len(got) < n:  # rejection sampling, uniform within the area
+            cand = rng.uniform(0.0, 1.0, (4 * n + 16, 2))
+            got = np.concatenate([got, cand[inside(cand[:, 1] - cand[:, 0])]])
+        Xs.append(got[:n])
         ys.append(np.full(n, label, dtype=np.int64))
     X, y = np.concatenate(Xs), np.concatenate(ys)
     if shuffle:
@@ -137,7 +149,7 @@ def train_val_test_split(
     X, y = np.asarray(X), np.asarray(y)
     if len(X) != len(y):
         raise ValueError(f"X has {len(X)} rows but y has {len(y)}")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     parts: list[list[np.ndarray]] = [[], [], []]
     for label in np.unique(y):
         idx = rng.permutation(np.flatnonzero(y == label))

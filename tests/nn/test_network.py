@@ -390,3 +390,18 @@ def test_classifier_multiclass_matches_network():
     np.testing.assert_array_equal(clf.predict(X), clf.network_.predict(X) + 10)
     with pytest.raises(ValueError, match="2 classes"):
         KittClassifier().fit(X, np.zeros(60))
+
+
+def test_a_learning_rate_far_too_large_warns_of_saturation():
+    from thesislib.nn.training import SaturationWarning
+
+    rng = np.random.default_rng(0)
+    X, y = rng.random((200, 4)), rng.integers(0, 2, 200)
+    net = FeedForwardNetwork([4, 8, 2], seed=0)
+    with pytest.warns(SaturationWarning, match="saturated|diverged"):
+        net.fit(X, y, epochs=3, learning_rate=1e6, batch_size=10)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SaturationWarning)
+        FeedForwardNetwork([4, 8, 2], seed=0).fit(X, y, epochs=3, learning_rate=0.1)

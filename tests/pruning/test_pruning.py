@@ -453,3 +453,25 @@ def test_callback_once_per_row(xor_data):
     assert [r for _, _, r in seen] == res.history["synapses left"].tolist()
     with pytest.raises(ValueError, match="callback must be callable"):
         prune(FeedForwardNetwork([2, 4, 1]), Xtr, ytr, Xv, yv, 0.9, [50, 0], callback=3)
+
+
+@pytest.mark.slow
+def test_xor_protocol_reaches_the_thesis_minimal_network():
+    """Section 5.2.1: [2, 100, 1] on the thesis's XOR data ends at [2, 2, 1], 6 synapses."""
+    from thesislib.xor_mnist import make_xor, train_val_test_split
+
+    X, y = make_xor(seed=0)
+    Xtr, ytr, Xv, yv, Xte, yte = train_val_test_split(X, y, (0.5, 0.25, 0.25), seed=0)
+    # only the thesis's parameters: prune()'s defaults are the thesis's loop
+    res = prune(
+        FeedForwardNetwork([2, 100, 1], seed=0), Xtr, ytr, Xv, yv, 0.9, [50, 20, 5, 0],
+        learning_rate=0.5, X_test=Xte, y_test=yte,
+    )  # fmt: skip
+    assert res.structure == [2, 2, 1] and res.n_synapses <= 6
+    assert res.test_accuracy >= 0.97 and res.validation_accuracy >= 0.9
+
+
+def test_prune_rejects_a_fractional_seed(xor_data):
+    Xtr, ytr, Xv, yv = xor_data[:4]
+    with pytest.raises(ValueError, match="seed"):
+        prune(FeedForwardNetwork([2, 4, 1]), Xtr, ytr, Xv, yv, 0.9, [50, 0], seed=1.5)

@@ -115,3 +115,72 @@ def test_pruning_recording_round_trip(tmp_path):
     np.testing.assert_array_equal(df["accepted net synapses"], [s.n_synapses for s in steps])
     with pytest.raises(ValueError, match="networks for"):
         record_pruning(steps[:-1], result.history, tmp_path / "bad.rrd")
+
+
+# --------------------------------------------------------------------------- atomic writes (issue 11)
+def _dead_pid() -> int:
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-c", "pass"])
+    proc.wait()
+    return proc.pid
+
+
+def test_two_gait_recordings_of_one_file_at_once_both_succeed(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from thesislib.sim import SENSOR_NAMES
+
+    path = tmp_path / "gait_ice.rrd"
+    with ThreadPoolExecutor(2) as pool:
+        futures = [pool.submit(record_gait, "ice", path, seed=s) for s in (1, 2)]
+        values = [f.result() for f in futures]  # neither call raises
+    rec = read_rrd(path)  # one whole, readable recording: that of either call
+    name = SENSOR_NAMES[0]
+    (entity,) = [k for k in rec if k.startswith("/sensors/") and k.endswith(f"/{name}")]
+    got = _scalar(rec[entity])
+    info = rec["/run/info"]["TextDocument:text"].iloc[0][0]
+    k = 0 if "seed: 1," in info else 1
+    np.testing.assert_array_equal(got, values[k][:, 0].astype(float))
+    assert len(rec["/world/robot/trunk"]) == 1000
+    assert [p.name for p in tmp_path.iterdir()] == ["gait_ice.rrd"]  # no temporary left
+
+
+def test_recording_into_a_folder_is_refused_without_litter(tmp_path):
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    with pytest.raises(IsADirectoryError, match="sub: it is a folder; give a file name"):
+        record_gait("ice", sub, seed=1)
+    X, y = make_xor(0)
+    with pytest.raises(IsADirectoryError, match="it is a folder"):
+        record_training(FeedForwardNetwork([2, 2, 1]), X[:20], y[:20], sub, epochs=1)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sub"]  # no sub.tmp
+    assert not list(sub.iterdir())
+
+
+def test_failed_recording_leaves_no_litter_and_keeps_the_old_file(tmp_path):
+    X, y = make_xor(0)
+    path = tmp_path / "train.rrd"
+    record_training(FeedForwardNetwork([2, 3, 1], seed=1), X[:40], y[:40], path, epochs=1)
+    before = path.read_bytes()
+    bad_y = np.full(40, 7)  # not a class of a 1-output network: fit raises mid-recording
+    with pytest.raises(ValueError, match="labels outside the classes"):
+        record_training(FeedForwardNetwork([2, 3, 1], seed=1), X[:40], bad_y, path, epochs=1)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["train.rrd"]
+
+
+def test_a_killed_recordings_temporary_file_is_removed_by_the_next_write(tmp_path):
+    litter = tmp_path / f".tmp-{_dead_pid()}-0123abcd-train.rrd"
+    litter.write_bytes(b"\0" * 1000)  # what a killed `save` leaves
+    X, y = make_xor(0)
+    record_training(FeedForwardNetwork([2, 2, 1]), X[:20], y[:20], tmp_path / "t.rrd", epochs=1)
+    assert [p.name for p in tmp_path.iterdir()] == ["t.rrd"]
+
+
+@pytest.mark.parametrize("run", [-1, 1.0, 1.5, True, "0"])
+def test_gait_recording_bad_run_index(tmp_path, run):
+    with pytest.raises(ValueError, match="run must be an integer >= 0"):
+        record_gait("ice", tmp_path / "x.rrd", run=run)
+    assert not list(tmp_path.iterdir())

@@ -36,17 +36,20 @@ def test_xor_matches_the_thesis_description():
     assert X.shape == (2000, 2) and y.shape == (2000,)
     assert np.bincount(y).tolist() == [1000, 1000]
     assert X.min() >= 0 and X.max() <= 1
-    # labels follow Table 3.1 on the quadrants
-    expected = XOR_TRUTH_TABLE[:, 2][2 * (X[:, 0] > 0.5) + (X[:, 1] > 0.5)]
-    np.testing.assert_array_equal(y, expected)
-    # positive class half-and-half between its two quadrants (negative class too)
-    for label in (0, 1):
-        upper_right = (X[y == label, 0] > 0.5).sum()
-        assert upper_right == 500
+    # labels follow Table 3.1: the corners (0, 1) and (1, 0) are class 1, (0, 0) and (1, 1) 0
+    d = X[:, 1] - X[:, 0]
+    np.testing.assert_array_equal(y, (np.abs(d) > 0.5).astype(int))
+    for corner in ((0.0, 1.0), (1.0, 0.0), (0.0, 0.0), (1.0, 1.0)):
+        nearest = np.argmin(((X - corner) ** 2).sum(1))
+        assert y[nearest] == XOR_TRUTH_TABLE[2 * int(corner[0]) + int(corner[1]), 2]
+    # the 'red' class half-and-half between its two areas
+    assert (d[y == 1] > 0).sum() == 500
+    # two lines separate the classes: a [2, 2, 1]-style rule is exact
+    assert np.array_equal(y, ((d > 0.5) | (d < -0.5)).astype(int))
     # minimal distance between points of different classes
     a, b = X[y == 0], X[y == 1]
-    d = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(-1)).min()
-    assert d >= 0.001
+    dist = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(-1)).min()
+    assert dist >= 0.001
 
 
 def test_xor_is_seeded():
@@ -55,7 +58,7 @@ def test_xor_is_seeded():
     assert not np.array_equal(a[0], c[0])
     X, y = make_xor(seed=0, n_per_class=11, min_distance=0.2)
     assert np.bincount(y).tolist() == [11, 11]
-    assert np.abs(X - 0.5).min() >= 0.1
+    assert (np.abs(np.abs(X[:, 1] - X[:, 0]) - 0.5) / np.sqrt(2)).min() >= 0.1
     with pytest.raises(ValueError, match="n_per_class"):
         make_xor(n_per_class=1)
     with pytest.raises(ValueError, match="min_distance"):

@@ -1,25 +1,24 @@
 """Section 5.1: kitt_nn against scikit-learn's MLPClassifier (Figs 5.1-5.2, Table 5.1).
 
 Used by ``notebooks/04_network_verification.py``. The expensive part, :func:`verification_run`,
-trains both networks ``observations`` times per data set, records the validation accuracy and
-the time of every epoch, and the per-class F1 on the test set; results are cached as CSV under
-``DATA_DIR`` keyed by the scale and settings (atomic writes).
+trains kitt_nn (once per initialisation: the thesis code's N(0, 1) and the network's default
+fan-in scaled one) and MLPClassifier ``observations`` times per data set, records the
+validation accuracy and the time of every epoch, and the per-class F1 on the test set; results
+are cached in the store (:mod:`thesislib.store`) under ``data/verification/<scale>/``, keyed by
+the settings, the scale, the epochs and the data's content.
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import time
 import warnings
-from dataclasses import asdict, dataclass
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
+from .. import store
 from ..config import Scale, data_dir
-from ..store import atomic_write_text
 
 __all__ = [
     "table_5_1",
@@ -38,6 +37,12 @@ class VerificationSettings:
     hidden: tuple[int, ...]
     learning_rate: float
     batch_size: int = 10
+    kitt_inits: tuple[str, ...] = ("normal", "scaled")
+
+
+KITT_LABELS = {"normal": "kitt_nn, N(0, 1) (thesis)", "scaled": "kitt_nn, N(0, 1/n_in) (default)"}
+"""Net names in the result frames, per kitt_nn initialisation."""
+SKLEARN_LABEL = "sklearn"
 
 
 XOR_SETTINGS = VerificationSettings("xor", (10,), 0.5)
@@ -57,8 +62,25 @@ def _data(settings: VerificationSettings, scale: Scale, seed: int):
     return load_mnist(scale.mnist_train, scale.mnist_val, scale.mnist_test)
 
 
-def _atomic_csv(df: pd.DataFrame, path: Path) -> None:
-    atomic_write_text(path, df.to_csv(index=False))
+_STAGE = "verification"
+_VERSION = 2  # 2: both kitt_nn initialisations, stored in the store
+
+
+def _frames_entry(frames: tuple[pd.DataFrame, pd.DataFrame]) -> store.Entry:
+    arrays = {}
+    for tag, df in zip(("curves", "f1"), frames, strict=True):
+        for col in df.columns:
+            values = df[col].to_numpy()
+            arrays[f"{tag}__{col}"] = values.astype(str) if values.dtype == object else values
+    return store.Entry(arrays=arrays, meta={"columns": [list(f.columns) for f in frames]})
+
+
+def _entry_frames(entry: store.Entry) -> tuple[pd.DataFrame, pd.DataFrame]:
+    cols = entry.meta["columns"]
+    return tuple(
+        pd.DataFrame({c: entry.arrays[f"{tag}__{c}"] for c in names})
+        for tag, names in zip(("curves", "f1"), cols, strict=True)
+    )
 
 
 def verification_run(
@@ -74,6 +96,27 @@ def verification_run(
     f1 : DataFrame
         Columns ``net, observation, class, f1`` on the test set after the last epoch.
     """
+
+    def compute():
+        return _train_all(settings, scale, epochs)
+
+    if not cache:
+        return compute()
+    data = _data(settings, scale, 0)
+    return store.cached(
+        data_dir() / "verification" / scale.name,
+        settings.dataset,
+        stage=_STAGE,
+        version=_VERSION,
+        config={"settings": settings, "scale": scale, "epochs": epochs},
+        inputs={"data": {f"a{i}": a for i, a in enumerate(data)}},
+        compute=compute,
+        encode=_frames_entry,
+        decode=_entry_frames,
+    )
+
+
+def _train_all(settings, scale, epochs):
     from sklearn.exceptions import ConvergenceWarning
     from sklearn.metrics import f1_score
     from sklearn.neural_network import MLPClassifier
@@ -81,17 +124,6 @@ def verification_run(
     from tqdm.auto import tqdm
 
     from ..nn import FeedForwardNetwork
-
-    key = json.dumps(
-        {"settings": asdict(settings), "scale": asdict(scale), "epochs": epochs, "v": 1},
-        sort_keys=True,
-    )
-    tag = hashlib.sha256(key.encode()).hexdigest()[:12]
-    base = data_dir() / "verification"
-    p_curves = base / f"{settings.dataset}_{scale.name}_{tag}_curves.csv"
-    p_f1 = base / f"{settings.dataset}_{scale.name}_{tag}_f1.csv"
-    if cache and p_curves.exists() and p_f1.exists():
-        return pd.read_csv(p_curves), pd.read_csv(p_f1)
 
     curves, f1s = [], []
     with threadpool_limits(limits=1):
@@ -101,23 +133,27 @@ def verification_run(
             X_tr, y_tr, X_va, y_va, X_te, y_te = mnist or _data(settings, scale, seed=obs)
             classes = np.unique(np.concatenate([y_tr, y_va, y_te]))
             n_out = 1 if len(classes) == 2 else len(classes)
-            # kitt_nn
-            net = FeedForwardNetwork([X_tr.shape[1], *settings.hidden, n_out], seed=obs)
-            curves.append(("kitt_nn", obs, 0, net.accuracy(X_va, y_va), np.nan))
-            net.fit(
-                X_tr,
-                y_tr,
-                epochs=epochs,
-                learning_rate=settings.learning_rate,
-                batch_size=settings.batch_size,
-                X_val=X_va,
-                y_val=y_va,
-                seed=1000 + obs,
-            )
-            for h in net.history:
-                curves.append(("kitt_nn", obs, h["epoch"], h["val_accuracy"], h["seconds"]))
-            f = f1_score(y_te, net.predict(X_te), labels=classes, average=None, zero_division=0)
-            f1s += [("kitt_nn", obs, int(c), float(v)) for c, v in zip(classes, f, strict=True)]
+            for init in settings.kitt_inits:  # kitt_nn, the same seeds for each init
+                label = KITT_LABELS[init]
+                net = FeedForwardNetwork(
+                    [X_tr.shape[1], *settings.hidden, n_out], seed=obs, init=init
+                )
+                curves.append((label, obs, 0, net.accuracy(X_va, y_va), np.nan))
+                net.fit(
+                    X_tr,
+                    y_tr,
+                    epochs=epochs,
+                    learning_rate=settings.learning_rate,
+                    batch_size=settings.batch_size,
+                    X_val=X_va,
+                    y_val=y_va,
+                    seed=1000 + obs,
+                )
+                for h in net.history:
+                    curves.append((label, obs, h["epoch"], h["val_accuracy"], h["seconds"]))
+                pred = net.predict(X_te)
+                f = f1_score(y_te, pred, labels=classes, average=None, zero_division=0)
+                f1s += [(label, obs, int(c), float(v)) for c, v in zip(classes, f, strict=True)]
             # scikit-learn, one partial_fit per epoch
             mlp = MLPClassifier(
                 hidden_layer_sizes=settings.hidden,
@@ -136,14 +172,11 @@ def verification_run(
                     t0 = time.perf_counter()
                     mlp.partial_fit(X_tr, y_tr, classes=classes)
                     dt = time.perf_counter() - t0
-                    curves.append(("sklearn", obs, epoch, mlp.score(X_va, y_va), dt))
+                    curves.append((SKLEARN_LABEL, obs, epoch, mlp.score(X_va, y_va), dt))
             f = f1_score(y_te, mlp.predict(X_te), labels=classes, average=None, zero_division=0)
-            f1s += [("sklearn", obs, int(c), float(v)) for c, v in zip(classes, f, strict=True)]
+            f1s += [(SKLEARN_LABEL, obs, int(c), float(v)) for c, v in zip(classes, f, strict=True)]
     df_c = pd.DataFrame(curves, columns=["net", "observation", "epoch", "val_accuracy", "seconds"])
     df_f = pd.DataFrame(f1s, columns=["net", "observation", "class", "f1"])
-    if cache:
-        _atomic_csv(df_c, p_curves)
-        _atomic_csv(df_f, p_f1)
     return df_c, df_f
 
 
@@ -151,11 +184,15 @@ def table_5_1(f1: pd.DataFrame) -> pd.DataFrame:
     """Table 5.1: per-class F1 on the test set, mean over the observations, with the average.
 
     ``f1`` is the second frame of :func:`verification_run`; one row per net, one column per
-    class (``"0"`` ... ``"9"``) plus ``"avg"``, rounded to 2 decimals as in the thesis.
+    class (``"0"`` ... ``"9"``), ``"avg"`` (mean over the classes of the mean F1) and
+    ``"avg std"`` (std over the observations of each observation's average F1), rounded to 2
+    decimals as in the thesis.
     """
     table = f1.groupby(["net", "class"])["f1"].mean().unstack("class")
     table.columns = [str(c) for c in table.columns]
     table["avg"] = table.mean(axis=1)
+    per_obs = f1.groupby(["net", "observation"])["f1"].mean()
+    table["avg std"] = per_obs.groupby("net").std().reindex(table.index)
     table = table.round(2)
     table.index.name = "net"
     return table

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from ..checks import check_seed
 from ..robot.sensors import select_sensors
 from ..store import StoreError
 from ..terrains import TERRAIN_NAMES, TERRAIN_NOISE_LEVELS, check_terrain
@@ -79,6 +80,7 @@ class DatasetConfig:
     skip: int = 10
 
     def __post_init__(self):
+        check_seed(self.seed, "DatasetConfig.seed")
         if self.terrain_noise not in TERRAIN_NOISE_LEVELS:
             raise ValueError(
                 f"terrain_noise {self.terrain_noise!r} is not a simulated level "
@@ -225,7 +227,7 @@ def split_indices(
     train, val, test : ndarray of int
     """
     y = np.asarray(y)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
     parts: list[list[np.ndarray]] = [[], [], []]
     for c in np.unique(y):
         members = np.flatnonzero(y == c)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import check_seed
 from ..robot.sensors import SENSOR_NAMES, select_sensors, sensor_ranges
 
 __all__ = [
@@ -75,6 +76,7 @@ def add_signal_noise(X: np.ndarray, std: float, seed: int | np.random.Generator 
 
     ``std = 0`` returns ``X`` unchanged (a copy). ``X`` is a normalised array of any shape.
     """
+    seed = check_seed(seed, generator=True)
     std = float(std)
     if not np.isfinite(std) or std < 0:
         raise ValueError(f"signal noise std must be a finite number >= 0, got {std!r}")
@@ -153,6 +155,7 @@ def feature_vectors(
     FeatureVectors
         ``X`` has shape (n_runs, n_sensors * timesteps).
     """
+    seed = check_seed(seed, generator=True)
     values = _check_values(values)
     n_runs, n_steps, _ = values.shape
     if int(timesteps) != timesteps or timesteps < 1:

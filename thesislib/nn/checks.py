@@ -4,7 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["check_structure", "check_X", "targets", "labels_from_targets", "mean_sse"]
+from ..checks import check_seed
+
+__all__ = [
+    "check_structure",
+    "check_X",
+    "check_seed",
+    "targets",
+    "labels_from_targets",
+    "mean_sse",
+]
 
 
 def check_structure(structure) -> list[int]:
@@ -23,7 +32,8 @@ def check_structure(structure) -> list[int]:
 
 
 def check_X(X, n_in: int, what: str = "X") -> np.ndarray:
-    """A finite, real, 2-D float64 C-contiguous array with ``n_in`` columns."""
+    """A finite, real, 2-D float64 C-contiguous array with ``n_in`` columns and at least one
+    row (an empty ``X`` would give NaN accuracies and errors)."""
     X = np.asarray(X)
     if X.dtype == object or not (
         np.issubdtype(X.dtype, np.number) or np.issubdtype(X.dtype, np.bool_)
@@ -31,6 +41,8 @@ def check_X(X, n_in: int, what: str = "X") -> np.ndarray:
         raise ValueError(f"{what} must be numeric, got dtype {X.dtype}")
     if np.iscomplexobj(X):
         raise ValueError(f"{what} must be real, got complex values")
+    if X.size == 0:
+        raise ValueError(f"{what} is empty (shape {X.shape}); pass at least one sample")
     if X.ndim != 2:
         raise ValueError(f"{what} must be 2-D (n_samples, n_features), got shape {X.shape}")
     if X.shape[1] != n_in:

@@ -38,8 +38,8 @@ class KittClassifier(ClassifierMixin, BaseEstimator):
     patience : int or None
         Stability threshold on the training accuracy (no validation split is made here); the
         best weights are restored.
-    init : {"normal", "scaled"}
-        N(0, 1) initial weights (thesis) or N(0, 1/n_in).
+    init : {"scaled", "normal"}
+        N(0, 1/n_in) initial weights (default, as the network) or N(0, 1) (thesis).
     random_state : int, RandomState or None
         Seeds the initial weights and the shuffling.
 
@@ -60,7 +60,7 @@ class KittClassifier(ClassifierMixin, BaseEstimator):
         batch_size=10,
         stop_error=None,
         patience=None,
-        init="normal",
+        init="scaled",
         random_state=None,
     ):
         self.hidden_layer_sizes = hidden_layer_sizes

@@ -39,6 +39,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ..checks import check_seed
 from ..nn import training
 from .criteria import CRITERIA, select_synapses
 from .history import PruningResult, history_frame, history_row
@@ -161,11 +162,12 @@ def prune(
     y_test=None,
     learning_rate: float = 0.1,
     retrain_learning_rate: float | None = None,
-    batch_size: int = 10,
-    train_epochs: int = 10,
+    batch_size: int = 1,
+    train_epochs: int = 100,
     retrain_epochs: int = 100,
     patience: int | None = 10,
-    retrain_until: str = "required",
+    retrain_until: str = "best",
+    improve_patience: int | None = None,
     cleanup: bool = True,
     compact_below: float = 0.5,
     max_steps: int | None = None,
@@ -196,21 +198,34 @@ def prune(
     X_test, y_test : arrays, optional
         Test data, evaluated per step (the ``test accuracy`` column; NaN without it).
     learning_rate, batch_size : float, int
-        SGD parameters of the initial training and of retraining.
+        SGD parameters of the initial training and of retraining. The thesis gives learning
+        rates (0.5 for XOR) but no batch size; since the network sums the batch gradient
+        (Eq 3.8), a batch of b takes a b times larger step, and single-sample updates (the
+        default) are the ones at which the thesis's rates train.
     retrain_learning_rate : float, optional
         Learning rate of the retraining after a pruning step (and of the final retraining);
         default ``learning_rate``. Han et al. (2015) retrain at a tenth of it.
     train_epochs : int
-        Epochs of the initial training, when the network does not meet the requirement yet.
+        Epochs of the initial training, when the network does not meet the requirement yet
+        (thesis: up to 100).
     retrain_epochs : int
         Most epochs to retrain after one pruning step (thesis code: 100).
     patience : int or None
         Stability threshold: give up retraining after this many epochs without improvement of
         the validation accuracy (thesis code: 10). None: never give up early.
-    retrain_until : {"required", "stable"}
-        ``"required"`` stops retraining as soon as the requirement holds; ``"stable"`` keeps
-        training until ``patience`` epochs bring no improvement (or ``retrain_epochs``), keeping
-        the best weights, which leaves headroom for the next step.
+    retrain_until : {"best", "required", "stable"}
+        ``"best"`` (default, the thesis code's loop): a candidate below the requirement is
+        retrained until it holds (at most ``retrain_epochs``, giving up after ``patience``
+        epochs without improvement); a candidate that meets it (right after pruning or after
+        retraining) is trained on while its validation accuracy still improves, and its best
+        weights are kept: the kept network is the best its structure reaches, not the first
+        that passes. ``"required"`` stops retraining as soon as the requirement holds;
+        ``"stable"`` retrains a candidate below the requirement until ``patience`` epochs bring
+        no improvement.
+    improve_patience : int, optional
+        With ``retrain_until="best"``: an accepted candidate's training stops after this many
+        epochs without improvement (default ``patience``; 1 stops at the first epoch that does
+        not improve, the cheapest reading of "while it still improves").
     cleanup : bool
         Remove synapses that cannot influence an output after each step (:func:`remove_dangling`).
     compact_below : float in [0, 1]
@@ -259,8 +274,10 @@ def prune(
         crit_name, crit = getattr(criterion, "__name__", "custom"), criterion
     else:
         raise ValueError(f"criterion must be a name in {sorted(CRITERIA)} or a callable")
-    if retrain_until not in ("required", "stable"):
-        raise ValueError(f"retrain_until must be 'required' or 'stable', got {retrain_until!r}")
+    if retrain_until not in ("best", "required", "stable"):
+        raise ValueError(
+            f"retrain_until must be 'best', 'required' or 'stable', got {retrain_until!r}"
+        )
     for name, value in (
         ("train_epochs", train_epochs),
         ("retrain_epochs", retrain_epochs),
@@ -268,8 +285,9 @@ def prune(
     ):
         if not isinstance(value, int | np.integer) or value < 0:
             raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
-    if patience is not None and (not isinstance(patience, int | np.integer) or patience < 1):
-        raise ValueError(f"patience must be a positive integer or None, got {patience!r}")
+    for name, value in (("patience", patience), ("improve_patience", improve_patience)):
+        if value is not None and (not isinstance(value, int | np.integer) or value < 1):
+            raise ValueError(f"{name} must be a positive integer or None, got {value!r}")
     if not (math.isfinite(learning_rate) and learning_rate > 0):
         raise ValueError(f"learning_rate must be positive, got {learning_rate!r}")
     if retrain_learning_rate is None:
@@ -290,7 +308,7 @@ def prune(
     if has_test:
         X_test, y_test = _check_xy(network, X_test, y_test, "test")
     data = {"X_train": X_train, "y_train": y_train, "X_val": X_val, "y_val": y_val}
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(check_seed(seed))
 
     def test_acc(net) -> float:
         return float(net.accuracy(X_test, y_test)) if has_test else float("nan")
@@ -339,6 +357,7 @@ def prune(
         "retrain_epochs": retrain_epochs,
         "patience": patience,
         "retrain_until": retrain_until,
+        "improve_patience": improve_patience,
         "cleanup": cleanup,
         "compact_below": compact_below,
         "max_steps": max_steps,
@@ -365,7 +384,7 @@ def prune(
         removed = int(net.n_synapses) - int(candidate.n_synapses)
         acc_after = float(candidate.accuracy(X_val, y_val))
         epochs, val_acc = 0, acc_after
-        if acc_after < required and retrain_epochs > 0:
+        if retrain_epochs > 0 and acc_after < required:
             epochs, val_acc = _retrain(
                 candidate,
                 data,
@@ -375,9 +394,24 @@ def prune(
                 retrain_learning_rate,
                 batch_size,
                 rng,
-                retrain_until,
+                "required" if retrain_until == "best" else retrain_until,
                 compact_below,
             )
+        if retrain_until == "best" and val_acc >= required and epochs < retrain_epochs:
+            # accepted: keep training while the validation accuracy still improves
+            more, val_acc = _retrain(
+                candidate,
+                data,
+                required,
+                retrain_epochs - epochs,
+                patience if improve_patience is None else improve_patience,
+                retrain_learning_rate,
+                batch_size,
+                rng,
+                "stable",
+                compact_below,
+            )
+            epochs += more
         ok = val_acc >= required
         step += 1
         rows.append(

@@ -45,10 +45,15 @@ class PruningProtocol:
         What we use with this project's network (summed mini-batch gradient, Eq 3.8).
     thesis_learning_rate : float
         What the thesis states; differs from ``learning_rate`` where noted.
-    batch_size, train_epochs, retrain_epochs, patience, retrain_until, final_epochs
+    batch_size, train_epochs, retrain_epochs, patience, retrain_until, improve_patience,
+    final_epochs
         As in :func:`prune`.
-    init : {"normal", "scaled"}
-        Initial weights of :meth:`network`: N(0, 1) (the thesis's code) or N(0, 1/n_in).
+    init : {"scaled", "normal"}
+        Initial weights of :meth:`network`: N(0, 1/n_in) (the network's default) or N(0, 1)
+        (the thesis's code).
+
+    The defaults are the thesis code's loop (field notes): retrain every pruned candidate up to
+    100 epochs, give up after 10 without improvement, keep the best weights.
     """
 
     name: str
@@ -58,13 +63,14 @@ class PruningProtocol:
     learning_rate: float
     thesis_learning_rate: float
     retrain_learning_rate: float | None = None
-    batch_size: int = 10
-    train_epochs: int = 10
-    retrain_epochs: int = 20
-    patience: int | None = None
-    retrain_until: str = "required"
+    batch_size: int = 1
+    train_epochs: int = 100
+    retrain_epochs: int = 100
+    patience: int | None = 10
+    retrain_until: str = "best"
+    improve_patience: int | None = None
     final_epochs: int = 0
-    init: str = "normal"
+    init: str = "scaled"
 
     def network(self, seed: int = 0) -> FeedForwardNetwork:
         """A fresh fully connected :class:`~thesislib.nn.FeedForwardNetwork`."""
@@ -87,6 +93,7 @@ class PruningProtocol:
             "retrain_epochs": self.retrain_epochs,
             "patience": self.patience,
             "retrain_until": self.retrain_until,
+            "improve_patience": self.improve_patience,
             "final_epochs": self.final_epochs,
         }
         kw.update(overrides)
@@ -99,17 +106,14 @@ XOR_PROTOCOL = PruningProtocol(
     required_accuracy=0.9,
     levels=XOR_LEVELS,
     # Section 5.2.1 states learning rate 0.5 but no batch size. This project's network sums the
-    # mini-batch gradient (Eq 3.8), and with batches of 10 a [2, 100, 1] sigmoid net with N(0, 1)
-    # weights saturates at 0.5 (validation accuracy stuck at 0.52 on 5 of 5 seeds). With
-    # single-sample updates lr 0.5 trains, and pruning reached [2, 3, 1] on 10 of 10 seeds
-    # (batch 10 with lr 0.2: 7 of 10).
+    # mini-batch gradient (Eq 3.8), so a batch of b takes a b times larger step: with batches of
+    # 10, 6 of 10 [2, 100, 1] nets trained at lr 0.5 stay at validation accuracy 0.5-0.76. With
+    # single-sample updates lr 0.5 trains every seed, and pruning reached [2, 2, 1] with 6
+    # synapses on 10 of 10 seeds (test accuracy 0.974-0.996).
     learning_rate=0.5,
     thesis_learning_rate=0.5,
     batch_size=1,
-    train_epochs=30,
-    retrain_epochs=20,
-    patience=5,
-    final_epochs=20,
+    train_epochs=100,
 )
 """Section 5.2.1: XOR, [2, 100, 1], required 0.9, levels [50, 20, 5, 0]."""
 
@@ -120,14 +124,17 @@ MNIST_PROTOCOL = PruningProtocol(
     levels=MNIST_LEVELS,
     learning_rate=0.1,
     thesis_learning_rate=0.1,
+    batch_size=10,
     train_epochs=10,
-    retrain_epochs=20,
-    patience=None,
-    final_epochs=0,
     # The thesis's code drew N(0, 1) weights. With 784 inputs that saturates the hidden sigmoids,
     # and the weight change then mostly measures which of those large random weights training
     # happened to move: the loop stalled at 295-313 synapses (N(0, 1), seed 0) against 219 with
     # N(0, 1/784) at the same accuracy. The weight-change criterion itself is unchanged.
     init="scaled",
+    # Retraining as in the thesis code (up to 100 epochs, patience 10), stopping once the
+    # requirement holds: training accepted candidates on while they improve ("best") cost more
+    # and kept more synapses on MNIST (seed 0: 237 synapses in 89 s with improve_patience 1,
+    # 262 in 218 s with 2, against 224 in 65 s here, on a loaded 2-core machine).
+    retrain_until="required",
 )
 """Section 5.2.2: MNIST, [784, 15, 10], required 0.89, levels [50, 35, 20, 10, 5, 0]."""

@@ -22,7 +22,7 @@ from .model import (
     load_model,
     model_hash,
 )
-from .physics import MAX_AMPLITUDE, terrain_physics
+from .physics import MAX_AMPLITUDE, ClippedFeatureWarning, clipped_counts, terrain_physics
 from .runs import RunTrajectory, SimResult, run_seeds, simulate, simulate_run, simulate_seeds
 from .sweep import (
     SWEEP_SEED,
@@ -59,6 +59,8 @@ __all__ = [
     "load_model",
     "model_hash",
     "terrain_physics",
+    "clipped_counts",
+    "ClippedFeatureWarning",
     "run_seeds",
     "draw_runs",
     "simulate",

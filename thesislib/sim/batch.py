@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout as mj_rollout
 
+from ..checks import check_count, env_count
 from ..robot.cpg import (
     TABLE_4_2,
     CPGParams,
@@ -30,7 +31,7 @@ from ..robot.cpg import (
     tripod_commands,
 )
 from ..robot.sensors import N_ANGLES
-from ..terrains import check_terrain, terrain_noise
+from ..terrains import check_terrain, check_terrain_noise, terrain_noise
 from .failures import _cells_near, check_runs
 from .model import (
     _STATE_SPEC,
@@ -83,18 +84,15 @@ class RunOptions:
 
 
 def _check_noise(terrain_noise: float) -> float:
-    v = float(terrain_noise)
-    if not np.isfinite(v) or v < 0:
-        raise ValueError(f"terrain_noise must be a finite number >= 0, got {terrain_noise!r}")
-    return v
+    """A terrain-noise level in ``[0, MAX_TERRAIN_NOISE]`` (ValueError naming ``terrain_noise``)."""
+    return check_terrain_noise(terrain_noise)
 
 
 def _n_threads(n_threads: int | None) -> int:
+    """Rollout threads: ``n_threads``, else ``$THESIS_SIM_THREADS``, else the CPU count."""
     if n_threads is None:
-        n_threads = int(os.environ.get("THESIS_SIM_THREADS", 0)) or (os.cpu_count() or 1)
-    if int(n_threads) != n_threads or n_threads < 1:
-        raise ValueError(f"n_threads must be a positive integer, got {n_threads!r}")
-    return int(n_threads)
+        return env_count("THESIS_SIM_THREADS", os.cpu_count() or 1, "simulation threads")
+    return check_count(n_threads, "n_threads")
 
 
 def _draw(terrain: str, std: float, seed: int, options: RunOptions, base: _Base) -> dict:

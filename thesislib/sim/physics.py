@@ -21,7 +21,12 @@ height H       heightfield peak-to-peak            bumps at footstep scale (5 cm
 
 Values outside the table's ranges (terrain noise has no upper clip, Eq 4.5) are clipped to the
 physically valid range of each parameter (h to [0, 100], e to [0, 2], amplitude to
-:data:`MAX_AMPLITUDE` = 0.16 m, the heightfield's compiled elevation).
+:data:`MAX_AMPLITUDE` = 0.16 m, the heightfield's compiled elevation). At the thesis's noise
+levels this happens routinely (e.g. about half of concrete's hardness draws at ``std_p`` 0.2),
+so it is counted, not warned about: :func:`clipped_counts` (and
+:attr:`thesislib.sim.SimResult.clipped`) say how many runs had each feature clipped;
+:func:`thesislib.sim.simulate` warns (:class:`ClippedFeatureWarning`) when it clips runs of a
+noise level above the thesis's largest (0.2) or of explicitly given features.
 """
 
 from __future__ import annotations
@@ -30,6 +35,8 @@ import numpy as np
 
 __all__ = [
     "terrain_physics",
+    "clipped_counts",
+    "ClippedFeatureWarning",
     "TAU_HARD",
     "TAU_SOFT",
     "ZETA_ELASTIC",
@@ -42,6 +49,33 @@ MAX_AMPLITUDE = 0.16  # m, the heightfield's compiled elevation (upper clip; mus
 TAU_HARD = 0.02  # s, solref time constant of the hardest terrain (= 2 dt, MuJoCo's floor)
 TAU_SOFT = 0.035  # s, of the softest terrain (0.05: foam runs flipped or sank)
 ZETA_ELASTIC = 0.8  # solref damping ratio of the most elastic terrain (1: rigid)
+
+
+class ClippedFeatureWarning(UserWarning):
+    """Terrain features outside their physically valid range were clipped (see the message)."""
+
+
+def _as_features(features) -> np.ndarray:
+    f = np.atleast_2d(np.asarray(features, dtype=float))
+    if f.shape[1] != 5 or not np.isfinite(f).all():
+        raise ValueError(f"features must be finite with shape (n, 5), got shape {f.shape}")
+    return f
+
+
+def clipped_counts(features: np.ndarray) -> dict[str, int]:
+    """How many runs :func:`terrain_physics` clips, per feature (only features with clips).
+
+    ``features``: raw features, shape (5,) or (n, 5). A run counts for a feature when its value
+    lies outside the physically valid range: below 0, hardness above 100, elasticity above 2,
+    or a height whose amplitude exceeds :data:`MAX_AMPLITUDE`. Returns e.g.
+    ``{"hardness": 12}``; ``{}`` when nothing is clipped.
+    """
+    from ..terrains import FEATURE_NAMES
+
+    f = _as_features(features)
+    upper = np.array([np.inf, np.inf, 100.0, 2.0, MAX_AMPLITUDE / HEIGHT_GAIN])
+    out = ((f < 0.0) | (f > upper)).sum(axis=0)
+    return {name: int(c) for name, c in zip(FEATURE_NAMES, out, strict=True) if c}
 
 
 def terrain_physics(features: np.ndarray) -> dict[str, np.ndarray]:
@@ -57,11 +91,10 @@ def terrain_physics(features: np.ndarray) -> dict[str, np.ndarray]:
     dict
         ``friction`` (n,) sliding friction; ``timeconst`` (n,) and ``dampratio`` (n,) of the
         floor's ``solref``; ``amplitude`` (n,) heightfield peak-to-peak height in metres.
-        (Scalars become shape (1,).)
+        (Scalars become shape (1,).) Values outside the valid ranges are clipped (module
+        docstring); :func:`clipped_counts` counts them.
     """
-    f = np.atleast_2d(np.asarray(features, dtype=float))
-    if f.shape[1] != 5 or not np.isfinite(f).all():
-        raise ValueError(f"features must be finite with shape (n, 5), got shape {f.shape}")
+    f = _as_features(features)
     r, s, h, e, height = (np.clip(f[:, i], 0.0, None) for i in range(5))
     friction = (0.1 + 0.11 * r) / (1.0 + s / 10.0)
     tau = TAU_HARD + (TAU_SOFT - TAU_HARD) * (1.0 - np.clip(h, 0.0, 100.0) / 100.0)

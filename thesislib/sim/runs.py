@@ -15,17 +15,19 @@ trajectory, for recordings. The batch engine under them is :mod:`thesislib.sim.b
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
+from ..checks import check_count, check_seed
 from ..robot.cpg import cpg_outputs
 from ..robot.sensors import N_ANGLES, SENSOR_NAMES, sensor_index, sensor_ranges
-from ..terrains import check_terrain, terrain_index
+from ..terrains import TERRAIN_NOISE_LEVELS, check_terrain, terrain_index
 from .batch import BATCH, Runner, RunOptions, _check_noise, _draw, draw_runs
 from .model import CONTROL_INTERVAL, EXTRA_NAMES, N_SAMPLES, N_STEPS, _base
-from .physics import terrain_physics
+from .physics import ClippedFeatureWarning, clipped_counts, terrain_physics
 
 __all__ = [
     "SimResult",
@@ -77,6 +79,12 @@ class SimResult:
         """Values of one sensor, shape (n_kept, 100)."""
         return self.values[:, :, sensor_index(name)]
 
+    @property
+    def clipped(self) -> dict[str, int]:
+        """Kept runs whose noised feature was clipped to its physically valid range, per
+        feature (:func:`~thesislib.sim.physics.clipped_counts`; ``{}`` if none)."""
+        return clipped_counts(self.features) if len(self.features) else {}
+
 
 def _noise_code(std_p: float) -> int:
     return int(round(float(std_p) * 1_000_000))
@@ -86,11 +94,13 @@ def run_seeds(terrain: str, terrain_noise: float, n_runs: int, seed: int = 0) ->
     """The per-run seeds of :func:`simulate`: one uint64 per run from
     ``SeedSequence([seed, terrain index, round(terrain_noise * 1e6), run])``, shape (n_runs,)."""
     ti = terrain_index(terrain)
-    code = _noise_code(terrain_noise)
+    code = _noise_code(_check_noise(terrain_noise))
+    seed = check_seed(seed)
+    n_runs = check_count(n_runs, "n_runs")
     return np.array(
         [
-            np.random.SeedSequence([int(seed), ti, code, r]).generate_state(1, np.uint64)[0]
-            for r in range(int(n_runs))
+            np.random.SeedSequence([seed, ti, code, r]).generate_state(1, np.uint64)[0]
+            for r in range(n_runs)
         ],
         dtype=np.uint64,
     )
@@ -129,12 +139,26 @@ def simulate(
     Returns
     -------
     SimResult
+
+    Raises
+    ------
+    ValueError
+        For an unknown terrain, a noise level that is not a number in ``[0, 1]``
+        (``terrain_noise``), an ``n_runs`` that is not a positive integer, a ``seed`` that is
+        not a non-negative integer, or a bad ``n_threads`` / ``$THESIS_SIM_THREADS``.
+
+    Warns
+    -----
+    ClippedFeatureWarning
+        When runs of a noise level above the thesis's largest (0.2) had features clipped to
+        their valid range (:mod:`thesislib.sim.physics`); ``SimResult.clipped`` counts them at
+        every level.
     """
     check_terrain(terrain)
     std = _check_noise(terrain_noise)
-    if int(n_runs) != n_runs or n_runs < 1:
-        raise ValueError(f"n_runs must be a positive integer, got {n_runs!r}")
-    seeds = run_seeds(terrain, std, int(n_runs), seed)
+    n_runs = check_count(n_runs, "n_runs")
+    seed = check_seed(seed)
+    seeds = run_seeds(terrain, std, n_runs, seed)
     return simulate_seeds(
         terrain, seeds, std, options=options, n_threads=n_threads, progress=progress
     )
@@ -163,6 +187,7 @@ def simulate_seeds(
     seeds = np.asarray(seeds, dtype=np.uint64).reshape(-1)
     n = len(seeds)
     draws, feats, phys = draw_runs(terrain, seeds, std, options=options, features=features)
+    _warn_clipped(terrain, std, feats, explicit=features is not None)
     values = np.empty((n, N_SAMPLES, len(SENSOR_NAMES)), np.float32)
     extras = {k: np.empty((n, N_SAMPLES, c), np.float32) for k, c in EXTRA_NAMES.items()}
     reasons = np.zeros(n, np.int8)
@@ -246,10 +271,12 @@ def simulate_run(
     """
     check_terrain(terrain)
     std = _check_noise(terrain_noise)
+    run = check_count(run, "run", minimum=0)
     options = RunOptions()
     seed_r = run_seeds(terrain, std, run + 1, seed)[run]
     base = _base()
     draw = _draw(terrain, std, int(seed_r), options, base)
+    _warn_clipped(terrain, std, draw["features"][None], explicit=False)
     phys = {k: v for k, v in terrain_physics(draw["features"][None]).items()}
     runner = Runner(1, 1, base=base)
     try:
@@ -281,6 +308,23 @@ def simulate_run(
         sample_steps=np.arange(CONTROL_INTERVAL - 1, N_STEPS, CONTROL_INTERVAL),
         cpg=cpg_outputs(N_SAMPLES, options.cpg, warmup=draw["warmup"]),
     )
+
+
+def _warn_clipped(terrain: str, std: float, feats: np.ndarray, explicit: bool) -> None:
+    """Warn about clipped features, except at the thesis's levels (where it is the protocol)."""
+    if not explicit and std <= max(TERRAIN_NOISE_LEVELS):
+        return
+    counts = clipped_counts(feats)
+    if counts:
+        what = "the given features" if explicit else f"terrain_noise {std:g}"
+        detail = ", ".join(f"{name} in {c}" for name, c in counts.items())
+        warnings.warn(
+            f"{terrain}, {what}: features outside their physically valid range were clipped "
+            f"({detail} of {len(feats)} runs; see thesislib.sim.physics); the thesis's levels "
+            f"are {TERRAIN_NOISE_LEVELS}",
+            ClippedFeatureWarning,
+            stacklevel=3,
+        )
 
 
 def _add_sensor_noise(v: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..checks import check_seed
 from ..config import Scale, data_dir, get_scale
 from ..robot.sensors import SENSOR_NAMES, sensor_index
 from ..store import atomic_write, file_lock, sha256_file
@@ -109,6 +110,7 @@ def generate_sweep(
         The sweep folder (with ``manifest.json``).
     """
     sc = _resolve_scale(scale)
+    seed = check_seed(seed)
     n_runs = int(sc.runs_per_terrain)
     terrains = tuple(check_terrain(t) for t in (terrains or TERRAIN_NAMES))
     levels = tuple(_check_level(v) for v in (noise_levels or TERRAIN_NOISE_LEVELS))
@@ -285,6 +287,7 @@ def load_sweep(
         A corrupt, foreign or differently configured chunk (named in the message).
     """
     sc = _resolve_scale(scale)
+    seed = check_seed(seed)
     folder = sweep_dir(sc)
     names = [(t, v, _chunk_name(t, v)) for t in TERRAIN_NAMES for v in TERRAIN_NOISE_LEVELS]
     missing = [n for _, _, n in names if not (folder / f"{n}.json").exists()]
@@ -335,6 +338,7 @@ def sweep_fingerprint(
     import hashlib
 
     sc = _resolve_scale(scale)
+    seed = check_seed(seed)
     folder = sweep_dir(sc)
     names = [(t, v, _chunk_name(t, v)) for t in TERRAIN_NAMES for v in TERRAIN_NOISE_LEVELS]
     if generate and any(not (folder / f"{n}.json").exists() for *_, n in names):

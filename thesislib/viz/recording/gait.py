@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .rrd import finish, send_series, stream
+from .rrd import check_rrd_path, recording, send_series
 
 __all__ = ["record_gait"]
 
@@ -129,7 +129,15 @@ def record_gait(
     Raises
     ------
     ValueError
-        For an unknown terrain, or if the run failed (it would not be in the stored data).
+        For an unknown terrain, a bad ``terrain_noise``, ``seed`` or ``run`` (a non-negative
+        integer), or if the run failed (it would not be in the stored data).
+    IsADirectoryError
+        If ``path`` is a folder (nothing is simulated or written).
+
+    Notes
+    -----
+    The file is written atomically (:func:`~thesislib.viz.recording.rrd.recording`): two calls
+    writing the same ``path`` at once both succeed and leave one whole recording.
     """
     import mujoco
     import rerun as rr
@@ -138,6 +146,7 @@ def record_gait(
     from ...sim import DROP_REASONS, SENSOR_NAMES, simulate_run
     from ...terrains import FEATURE_NAMES
 
+    path = check_rrd_path(path)
     traj = simulate_run(terrain, terrain_noise, seed=seed, run=run)
     res = traj.result
     if res.dropped:
@@ -145,70 +154,69 @@ def record_gait(
         raise ValueError(f"run {run} of {terrain} (seed {seed}) failed ({reason}); pick another")
     values = res.values[0]
     model = traj.model
-    path = Path(path)
-    rec = stream("thesislib_gait", path, recording_id or f"gait-{terrain}-{seed}-{run}")
-
-    groups = [rrb.TimeSeriesView(origin=f"sensors/{g}", name=g) for g in _SENSOR_GROUP.values()]
-    groups.append(rrb.TimeSeriesView(origin="sensors/foot_contact", name="foot contacts"))
-    groups.append(rrb.TimeSeriesView(origin="cpg", name="CPG outputs"))
-    rec.send_blueprint(
-        rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Vertical(
-                    rrb.Spatial3DView(origin="world", name=f"AMOS II on {terrain}"),
-                    rrb.TextDocumentView(origin="run/info", name="run"),
-                    row_shares=[4, 1],
+    with recording("thesislib_gait", path, recording_id or f"gait-{terrain}-{seed}-{run}") as rec:
+        groups = [rrb.TimeSeriesView(origin=f"sensors/{g}", name=g) for g in _SENSOR_GROUP.values()]
+        groups.append(rrb.TimeSeriesView(origin="sensors/foot_contact", name="foot contacts"))
+        groups.append(rrb.TimeSeriesView(origin="cpg", name="CPG outputs"))
+        rec.send_blueprint(
+            rrb.Blueprint(
+                rrb.Horizontal(
+                    rrb.Vertical(
+                        rrb.Spatial3DView(origin="world", name=f"AMOS II on {terrain}"),
+                        rrb.TextDocumentView(origin="run/info", name="run"),
+                        row_shares=[4, 1],
+                    ),
+                    rrb.Vertical(*groups),
+                    column_shares=[3, 2],
                 ),
-                rrb.Vertical(*groups),
-                column_shares=[3, 2],
-            ),
-            collapse_panels=True,
+                collapse_panels=True,
+            )
         )
-    )
-    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    feats = ", ".join(f"{n} {v:.4g}" for n, v in zip(FEATURE_NAMES, res.features[0], strict=True))
-    info = (
-        f"terrain: {terrain}\nterrain noise std_p: {terrain_noise}\nseed: {seed}, run {run} "
-        f"(run seed {int(res.run_seed[0])})\nnoised raw features: {feats}"
-    )
-    rec.log("run/info", rr.TextDocument(info), static=True)
-
-    floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
-    verts, tris, colours = _hfield_mesh(model, floor, _terrain_colour(terrain))
-    rec.log(
-        "world/terrain",
-        rr.Mesh3D(vertex_positions=verts, triangle_indices=tris, vertex_colors=colours),
-        static=True,
-    )
-    body_entity = {
-        b: f"world/robot/{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or b}"
-        for b in range(1, model.nbody)
-    }
-    _log_geoms(rec, model, body_entity)
-
-    # body poses after every physics step, from the stored trajectory (forward kinematics)
-    data = mujoco.MjData(model)
-    n = len(traj.qpos)
-    xpos = np.empty((n, model.nbody, 3))
-    xquat = np.empty((n, model.nbody, 4))
-    for k in range(n):
-        data.qpos[:] = traj.qpos[k]
-        mujoco.mj_kinematics(model, data)
-        xpos[k], xquat[k] = data.xpos, data.xquat
-    t_ns = np.rint(traj.time * 1e9).astype(np.int64)
-    sim_time = lambda t: rr.TimeColumn("sim_time", duration=np.asarray(t, "timedelta64[ns]"))  # noqa: E731
-    for b, entity in body_entity.items():
-        rec.send_columns(
-            entity,
-            indexes=[sim_time(t_ns)],
-            columns=rr.Transform3D.columns(
-                translation=xpos[:, b], quaternion=_wxyz_to_xyzw(xquat[:, b])
-            ),
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        feats = ", ".join(
+            f"{n} {v:.4g}" for n, v in zip(FEATURE_NAMES, res.features[0], strict=True)
         )
-    t_samples = t_ns[traj.sample_steps]
-    for j, name in enumerate(SENSOR_NAMES):
-        send_series(rec, _sensor_entity(name), sim_time, t_samples, values[:, j])
-    for j in range(2):
-        send_series(rec, f"cpg/o{j + 1}", sim_time, t_samples, traj.cpg[:, j])
-    finish(rec, path)
+        info = (
+            f"terrain: {terrain}\nterrain noise std_p: {terrain_noise}\nseed: {seed}, run {run} "
+            f"(run seed {int(res.run_seed[0])})\nnoised raw features: {feats}"
+        )
+        rec.log("run/info", rr.TextDocument(info), static=True)
+
+        floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        verts, tris, colours = _hfield_mesh(model, floor, _terrain_colour(terrain))
+        rec.log(
+            "world/terrain",
+            rr.Mesh3D(vertex_positions=verts, triangle_indices=tris, vertex_colors=colours),
+            static=True,
+        )
+        body_entity = {
+            b: f"world/robot/{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or b}"
+            for b in range(1, model.nbody)
+        }
+        _log_geoms(rec, model, body_entity)
+
+        # body poses after every physics step, from the stored trajectory (forward kinematics)
+        data = mujoco.MjData(model)
+        n = len(traj.qpos)
+        xpos = np.empty((n, model.nbody, 3))
+        xquat = np.empty((n, model.nbody, 4))
+        for k in range(n):
+            data.qpos[:] = traj.qpos[k]
+            mujoco.mj_kinematics(model, data)
+            xpos[k], xquat[k] = data.xpos, data.xquat
+        t_ns = np.rint(traj.time * 1e9).astype(np.int64)
+        sim_time = lambda t: rr.TimeColumn("sim_time", duration=np.asarray(t, "timedelta64[ns]"))  # noqa: E731
+        for b, entity in body_entity.items():
+            rec.send_columns(
+                entity,
+                indexes=[sim_time(t_ns)],
+                columns=rr.Transform3D.columns(
+                    translation=xpos[:, b], quaternion=_wxyz_to_xyzw(xquat[:, b])
+                ),
+            )
+        t_samples = t_ns[traj.sample_steps]
+        for j, name in enumerate(SENSOR_NAMES):
+            send_series(rec, _sensor_entity(name), sim_time, t_samples, values[:, j])
+        for j in range(2):
+            send_series(rec, f"cpg/o{j + 1}", sim_time, t_samples, traj.cpg[:, j])
     return values

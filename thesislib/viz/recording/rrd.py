@@ -3,38 +3,57 @@
 Conventions (rerun 0.41): an explicit :class:`rerun.RecordingStream` per file (no global
 state), geometry logged once as static, series sent whole with ``send_columns``
 (:func:`send_series`), times as integer nanoseconds (``sim_time``) or sequences (``epoch``,
-``pruning_step``) so rows join. :func:`read_rrd` reads a file back into pandas
-(``rerun.chunk.RrdReader``) for tests and stills.
+``pruning_step``) so rows join. :func:`recording` writes a file through
+:func:`thesislib.store.atomic_path` (a unique temporary name in the target's folder, renamed
+into place): two writers of one file both succeed and leave a whole recording, a failed one
+leaves nothing, a killed one's temporary file is removed by the next write into the folder.
+:func:`read_rrd` reads a file back into pandas (``rerun.chunk.RrdReader``) for tests and stills.
 """
 
 from __future__ import annotations
 
-import os
+import contextlib
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["stream", "finish", "send_series", "read_rrd", "logged"]
+from ...store import atomic_path
+
+__all__ = ["check_rrd_path", "recording", "send_series", "read_rrd", "logged"]
 
 
-def stream(app: str, path: Path, recording_id: str):
-    """A recording stream saving to ``path + ".tmp"`` (renamed by :func:`finish`)."""
+def check_rrd_path(path: str | Path) -> Path:
+    """``path`` as a ``Path`` to write a recording to; an existing folder raises
+    ``IsADirectoryError`` (before anything is computed or written)."""
+    path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(
+            f"cannot write the recording {path}: it is a folder; give a file name such as "
+            f"{path / 'recording.rrd'}"
+        )
+    return path
+
+
+@contextlib.contextmanager
+def recording(app: str, path: str | Path, recording_id: str) -> Iterator:
+    """A recording stream saving to ``path``, atomically.
+
+    Yields a :class:`rerun.RecordingStream` that saves to a unique temporary file beside
+    ``path``; when the block ends it is flushed and closed and the file renamed to ``path``
+    (an error inside the block removes it and leaves an existing ``path`` as it was).
+    """
     import rerun as rr
 
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    rec = rr.RecordingStream(app, recording_id=recording_id)
-    rec.save(str(path.with_name(path.name + ".tmp")))
-    return rec
-
-
-def finish(rec, path: Path) -> Path:
-    """Flush and close ``rec``, then move the file into place (no half-written recording)."""
-    rec.flush()
-    rec.disconnect()
-    path = Path(path)
-    os.replace(path.with_name(path.name + ".tmp"), path)
-    return path
+    path = check_rrd_path(path)
+    with atomic_path(path) as tmp:
+        rec = rr.RecordingStream(app, recording_id=recording_id)
+        rec.save(str(tmp))
+        try:
+            yield rec
+        finally:
+            rec.flush()
+            rec.disconnect()
 
 
 def send_series(rec, entity: str, timeline, times, values) -> None:

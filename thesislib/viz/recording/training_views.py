@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..network import NEGATIVE_RGB8, POSITIVE_RGB8, network_lines
-from .rrd import finish, send_series, stream
+from .rrd import check_rrd_path, recording, send_series
 
 __all__ = ["record_training", "record_pruning", "record_xor_views"]
 
@@ -77,54 +77,53 @@ def record_training(
     X = np.asarray(X, dtype=float)
     X_val = X if X_val is None else np.asarray(X_val, dtype=float)
     y_val = y if y_val is None else y_val
-    path = Path(path)
-    rec = stream("thesislib_training", path, recording_id)
-    two_d = X.shape[1] == 2
-    views = [rrb.Spatial2DView(origin="network", name="network")]
-    if two_d:
-        views.append(rrb.Spatial2DView(origin="xor", name="data and decision regions"))
-    plots = rrb.Vertical(
-        rrb.TimeSeriesView(origin="metrics/accuracy", name="accuracy"),
-        rrb.TimeSeriesView(origin="metrics/error", name="error (SSE)"),
-    )
-    rec.send_blueprint(rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*views), plots)))
-    rec.log("network/info", rr.TextDocument(network.summary()), static=True)
-    if two_d:
-        # scale the unit square onto the 64 x 64 decision image's pixels
-        pts = np.column_stack([X[:, 0] * 63, (1 - X[:, 1]) * 63])
-        cls = np.asarray(y).astype(int).ravel()
-        colours = np.where((cls == 1)[:, None], POSITIVE_RGB8, NEGATIVE_RGB8)
-        rec.log("xor/data", rr.Points2D(pts, colors=colours, radii=0.4), static=True)
-    rows = []
-    for epoch in range(epochs + 1):
-        if epoch > 0:
-            network.fit(
-                X,
-                y,
-                epochs=1,
-                learning_rate=learning_rate,
-                batch_size=batch_size,
-                seed=seed + epoch,
-            )
-        rec.set_time("epoch", sequence=epoch)
-        _log_network(rec, "network", network)
+    path = check_rrd_path(path)
+    with recording("thesislib_training", path, recording_id) as rec:
+        two_d = X.shape[1] == 2
+        views = [rrb.Spatial2DView(origin="network", name="network")]
         if two_d:
-            rec.log("xor/regions", rr.Image(_decision_image(network)))
-        rows.append(
-            {
-                "epoch": epoch,
-                "train_accuracy": network.accuracy(X, y),
-                "val_accuracy": network.accuracy(X_val, y_val),
-                "train_error": network.error(X, y),
-                "val_error": network.error(X_val, y_val),
-            }
+            views.append(rrb.Spatial2DView(origin="xor", name="data and decision regions"))
+        plots = rrb.Vertical(
+            rrb.TimeSeriesView(origin="metrics/accuracy", name="accuracy"),
+            rrb.TimeSeriesView(origin="metrics/error", name="error (SSE)"),
         )
-    df = pd.DataFrame(rows).set_index("epoch")
-    ep = lambda t: rr.TimeColumn("epoch", sequence=t)  # noqa: E731
-    for col in df.columns:
-        group = "accuracy" if col.endswith("accuracy") else "error"
-        send_series(rec, f"metrics/{group}/{col}", ep, df.index.to_numpy(), df[col].to_numpy())
-    finish(rec, path)
+        rec.send_blueprint(rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*views), plots)))
+        rec.log("network/info", rr.TextDocument(network.summary()), static=True)
+        if two_d:
+            # scale the unit square onto the 64 x 64 decision image's pixels
+            pts = np.column_stack([X[:, 0] * 63, (1 - X[:, 1]) * 63])
+            cls = np.asarray(y).astype(int).ravel()
+            colours = np.where((cls == 1)[:, None], POSITIVE_RGB8, NEGATIVE_RGB8)
+            rec.log("xor/data", rr.Points2D(pts, colors=colours, radii=0.4), static=True)
+        rows = []
+        for epoch in range(epochs + 1):
+            if epoch > 0:
+                network.fit(
+                    X,
+                    y,
+                    epochs=1,
+                    learning_rate=learning_rate,
+                    batch_size=batch_size,
+                    seed=seed + epoch,
+                )
+            rec.set_time("epoch", sequence=epoch)
+            _log_network(rec, "network", network)
+            if two_d:
+                rec.log("xor/regions", rr.Image(_decision_image(network)))
+            rows.append(
+                {
+                    "epoch": epoch,
+                    "train_accuracy": network.accuracy(X, y),
+                    "val_accuracy": network.accuracy(X_val, y_val),
+                    "train_error": network.error(X, y),
+                    "val_error": network.error(X_val, y_val),
+                }
+            )
+        df = pd.DataFrame(rows).set_index("epoch")
+        ep = lambda t: rr.TimeColumn("epoch", sequence=t)  # noqa: E731
+        for col in df.columns:
+            group = "accuracy" if col.endswith("accuracy") else "error"
+            send_series(rec, f"metrics/{group}/{col}", ep, df.index.to_numpy(), df[col].to_numpy())
     return df
 
 
@@ -148,53 +147,52 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
 
     if len(steps) != len(history):
         raise ValueError(f"{len(steps)} networks for {len(history)} history rows")
-    path = Path(path)
-    rec = stream("thesislib_pruning", path, recording_id)
-    rec.send_blueprint(
-        rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Spatial2DView(origin="network", name="network"),
-                rrb.Vertical(
-                    rrb.TimeSeriesView(origin="pruning/synapses", name="synapses left"),
-                    rrb.TimeSeriesView(origin="pruning/accuracy", name="accuracy"),
-                ),
+    path = check_rrd_path(path)
+    with recording("thesislib_pruning", path, recording_id) as rec:
+        rec.send_blueprint(
+            rrb.Blueprint(
+                rrb.Horizontal(
+                    rrb.Spatial2DView(origin="network", name="network"),
+                    rrb.Vertical(
+                        rrb.TimeSeriesView(origin="pruning/synapses", name="synapses left"),
+                        rrb.TimeSeriesView(origin="pruning/accuracy", name="accuracy"),
+                    ),
+                )
             )
         )
-    )
-    for k, net in enumerate(steps):
-        rec.set_time("pruning_step", sequence=k)
-        _log_network(rec, "network", net)
-        rec.log("network/structure", rr.TextDocument(str(net.live_structure())))
-    # Table 5.2's rows describe each step's candidate (accepted or not); the drawing is the
-    # network accepted after the step, whose size is logged beside them.
-    accepted_net = np.array([net.n_synapses for net in steps], dtype=float)
-    send_series(
-        rec,
-        "pruning/synapses/accepted_net",
-        lambda t: rr.TimeColumn("pruning_step", sequence=t),
-        np.arange(len(steps)),
-        accepted_net,
-    )
-    series = {
-        "synapses/synapses_left": "synapses left",
-        "synapses/input_neurons_left": "input neurons left",
-        "accuracy/after_pruning": "accuracy after pruning",
-        "accuracy/validation": "validation accuracy",
-        "accuracy/test": "test accuracy",
-        "accepted": "retrained",
-    }
-    logged = {"accepted net synapses": accepted_net}
-    steps_idx = np.arange(len(history))
-    ps = lambda t: rr.TimeColumn("pruning_step", sequence=t)  # noqa: E731
-    for entity, col in series.items():
-        if col not in history.columns:
-            continue
-        vals = history[col].astype("Float64").to_numpy(dtype=float, na_value=np.nan)
-        ok = np.isfinite(vals)
-        if ok.any():
-            send_series(rec, f"pruning/{entity}", ps, steps_idx[ok], vals[ok])
-            logged[col] = vals
-    finish(rec, path)
+        for k, net in enumerate(steps):
+            rec.set_time("pruning_step", sequence=k)
+            _log_network(rec, "network", net)
+            rec.log("network/structure", rr.TextDocument(str(net.live_structure())))
+        # Table 5.2's rows describe each step's candidate (accepted or not); the drawing is the
+        # network accepted after the step, whose size is logged beside them.
+        accepted_net = np.array([net.n_synapses for net in steps], dtype=float)
+        send_series(
+            rec,
+            "pruning/synapses/accepted_net",
+            lambda t: rr.TimeColumn("pruning_step", sequence=t),
+            np.arange(len(steps)),
+            accepted_net,
+        )
+        series = {
+            "synapses/synapses_left": "synapses left",
+            "synapses/input_neurons_left": "input neurons left",
+            "accuracy/after_pruning": "accuracy after pruning",
+            "accuracy/validation": "validation accuracy",
+            "accuracy/test": "test accuracy",
+            "accepted": "retrained",
+        }
+        logged = {"accepted net synapses": accepted_net}
+        steps_idx = np.arange(len(history))
+        ps = lambda t: rr.TimeColumn("pruning_step", sequence=t)  # noqa: E731
+        for entity, col in series.items():
+            if col not in history.columns:
+                continue
+            vals = history[col].astype("Float64").to_numpy(dtype=float, na_value=np.nan)
+            ok = np.isfinite(vals)
+            if ok.any():
+                send_series(rec, f"pruning/{entity}", ps, steps_idx[ok], vals[ok])
+                logged[col] = vals
     import pandas as pd
 
     return pd.DataFrame(logged, index=pd.Index(steps_idx, name="pruning_step"))
