@@ -48,7 +48,7 @@ def _content_hash(meta: dict, arrays: dict[str, np.ndarray], prefix: str) -> str
     for name in sorted(k for k in arrays if k.startswith(prefix) and k != f"{prefix}meta_json"):
         a = np.ascontiguousarray(arrays[name])
         h.update(f"{name[len(prefix) :]}|{a.dtype.str}|{a.shape}|".encode())
-        h.update(a.tobytes())
+        h.update(a.reshape(-1).view(np.uint8))  # the bytes of tobytes(), without a copy
     return h.hexdigest()
 
 
