@@ -1,7 +1,9 @@
 # Two commands for a reader: `make figures` (main job, full thesis scale) and `make test`.
 # Every target depends on the environment stamp, so a fresh clone needs nothing else. pip and uv
 # read their own configuration (PIP_INDEX_URL, UV_INDEX_URL, uv.toml): a company mirror works.
-# MNIST is read from $THESIS_MNIST_DIR, else data/mnist/ (`make figures` downloads it there).
+# MNIST is read from $THESIS_MNIST_DIR, else data/mnist/ (`make figures` downloads it there). A
+# checkout that has the project's shared folder beside it (as CI's has) uses its copy when
+# data/mnist/ lacks the files.
 SHELL := /bin/bash
 PYTHON ?= python3.11
 SCALE ?= full
@@ -11,6 +13,13 @@ UV := $(VENV)/bin/uv
 UV_VERSION := 0.13.14
 STAMP := $(VENV)/.stamp
 NOTEBOOKS := $(sort $(wildcard notebooks/[0-9][0-9]_*.py))
+ifeq ($(origin THESIS_MNIST_DIR),undefined)
+ifeq ($(wildcard data/mnist/train-images-idx3-ubyte.gz),)
+ifneq ($(wildcard ../shared/data/mnist/train-images-idx3-ubyte.gz),)
+export THESIS_MNIST_DIR := $(abspath ../shared/data/mnist)
+endif
+endif
+endif
 export OMP_NUM_THREADS ?= 1
 export OPENBLAS_NUM_THREADS ?= 1
 export MKL_NUM_THREADS ?= 1
