@@ -27,6 +27,7 @@ __all__ = [
     "structure_comparison",
     "mnist_key",
     "mnist_protocol_runs",
+    "mnist_run_task",
     "cached_protocol_run",
     "xor_summary_table",
     "mnist_summary_table",
@@ -78,24 +79,86 @@ def mnist_key(scale, protocol=None) -> dict:
 
 
 def mnist_protocol_runs(
-    scale, n: int | None = None, criterion: str = "weight_change", protocol=None
+    scale,
+    n: int | None = None,
+    criterion: str = "weight_change",
+    protocol=None,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ):
     """``n`` (default ``scale.pruning_observations``) cached MNIST pruning runs of ``protocol``
     (default :data:`~thesislib.pruning.MNIST_PROTOCOL`) on the scale's MNIST sizes, seeds
-    0 .. n-1, cached under ``data/pruning/<scale>/``."""
+    0 .. n-1, cached under ``data/pruning/<scale>/``.
+
+    The seeds go through :func:`thesislib.executor.get_executor`: in this process by default,
+    on Dask with ``workers`` (a local cluster) or ``scheduler`` (default ``$THESIS_SCHEDULER``).
+    On Dask each seed is one task (:func:`mnist_run_task`) that reads MNIST and writes its cache
+    entry itself, so the workers must see this process's MNIST and data folders (a local cluster
+    does; a remote one needs them on a shared file system). Cache entries are keyed by
+    everything that produced them and written atomically under a lock, so a redone task (a lost
+    worker) or a concurrent writer never leaves half an entry, and the result is the same bytes
+    wherever it ran."""
     from ..config import data_dir
+    from ..executor import InProcessExecutor, get_executor
     from ..pruning import MNIST_PROTOCOL
-    from ..xor_mnist import load_mnist
+    from ..xor_mnist import mnist_dir
 
     protocol = protocol or MNIST_PROTOCOL
-    data = load_mnist(scale.mnist_train, scale.mnist_val, scale.mnist_test)
-    key = {**mnist_key(scale, protocol), "criterion": criterion}
     cache = data_dir() / "pruning" / scale.name
     n = scale.pruning_observations if n is None else n
-    return [
-        cached_protocol_run(protocol, cache, key, data, seed, criterion=criterion, progress=False)
-        for seed in range(n)
-    ]
+    sizes = (scale.mnist_train, scale.mnist_val, scale.mnist_test)
+    with get_executor(workers, scheduler) as ex:
+        if isinstance(ex, InProcessExecutor):
+            from ..xor_mnist import load_mnist
+
+            data = load_mnist(*sizes)  # once, shared by every seed
+            key = {**mnist_key(scale, protocol), "criterion": criterion}
+            return list(
+                ex.map(
+                    lambda seed: cached_protocol_run(
+                        protocol, cache, key, data, seed, criterion=criterion, progress=False
+                    ),
+                    range(n),
+                    desc="MNIST pruning runs",
+                    progress=False,
+                )
+            )
+        return list(
+            ex.map(
+                mnist_run_task,
+                [scale] * n,
+                [protocol] * n,
+                [criterion] * n,
+                list(range(n)),
+                [str(cache.resolve())] * n,
+                [str(mnist_dir().resolve())] * n,
+                desc="MNIST pruning runs",
+            )
+        )
+
+
+def mnist_run_task(scale, protocol, criterion: str, seed: int, cache_dir: str, mnist_folder: str):
+    """One MNIST pruning run as a Dask task: MNIST read from ``mnist_folder`` (once per worker
+    process), the run cached under ``cache_dir`` (:func:`cached_protocol_run`) and returned."""
+    data = _worker_mnist(scale.mnist_train, scale.mnist_val, scale.mnist_test, mnist_folder)
+    key = {**mnist_key(scale, protocol), "criterion": criterion}
+    return cached_protocol_run(
+        protocol, cache_dir, key, data, seed, criterion=criterion, progress=False
+    )
+
+
+_MNIST_CACHE: dict = {}
+
+
+def _worker_mnist(n_train, n_val, n_test, folder):
+    from ..xor_mnist import load_mnist
+
+    k = (n_train, n_val, n_test, folder)
+    if k not in _MNIST_CACHE:
+        _MNIST_CACHE.clear()
+        _MNIST_CACHE[k] = load_mnist(n_train, n_val, n_test, folder=folder)
+    return _MNIST_CACHE[k]
 
 
 def _observations(n: int) -> pd.Index:

@@ -6,8 +6,10 @@ parameters, seeds, drop reasons, model hash, package versions, the npz's sha256)
 atomically, plus ``manifest.json``; finished chunks are never redone or overwritten (unless
 ``overwrite``). :func:`load_sweep` reads it back as a :class:`Sweep`, checking every chunk
 against its metadata and the current model hash. :func:`main` is the command line,
-``python -m thesislib.sim [--scale quick|full] [--threads N] [--overwrite]`` (defaults to
-``$SCALE``; ``python -m thesislib.simulation`` is the same), also ``make data``.
+``python -m thesislib.sim [--scale quick|full] [--threads N] [--overwrite] [--workers N]
+[--scheduler ADDRESS]`` (defaults to ``$SCALE``; ``python -m thesislib.simulation`` is the same),
+also ``make data``. With ``--workers``/``--scheduler`` the chunks run as Dask tasks
+(:mod:`thesislib.executor`) and this process writes them.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 
 from ..checks import check_seed
 from ..config import Scale, data_dir, get_scale
+from ..executor import SchedulerUnreachable
 from ..robot.sensors import SENSOR_NAMES, sensor_index
 from ..store import atomic_write, file_lock, sha256_file
 from ..terrains import (
@@ -53,6 +56,7 @@ __all__ = [
     "load_sweep",
     "sweep_dir",
     "sweep_fingerprint",
+    "simulate_chunk_task",
     "main",
 ]
 
@@ -80,6 +84,8 @@ def generate_sweep(
     progress: bool = True,
     terrains: tuple[str, ...] | None = None,
     noise_levels: tuple[float, ...] | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
 ) -> Path:
     """Generate (or resume) the sweep of ``scale`` under ``data/sim/<scale>/``.
 
@@ -100,9 +106,14 @@ def generate_sweep(
     overwrite : bool
         Regenerate chunks whose metadata does not match instead of raising.
     progress : bool
-        tqdm progress bar over runs.
+        tqdm progress bar over chunks.
     terrains, noise_levels : tuple, optional
         Subsets (default: all 14 terrains, the 6 levels of Table 4.5).
+    workers, scheduler : optional
+        Run the chunks on Dask (:func:`thesislib.executor.get_executor`): a local cluster of
+        ``workers`` processes, or the scheduler at ``scheduler`` (default ``$THESIS_SCHEDULER``).
+        Each chunk is one task (:func:`simulate_chunk_task`, one rollout thread); this process
+        writes every chunk as it arrives. The bytes do not depend on where a chunk ran.
 
     Returns
     -------
@@ -128,35 +139,46 @@ def generate_sweep(
                     raise
             todo.append((t, std, name))
     t_start = time.perf_counter()
-    bar = None
-    if progress and todo:
-        from tqdm.auto import tqdm
+    if todo:
+        from ..executor import InProcessExecutor, get_executor
 
-        bar = tqdm(total=len(todo) * n_runs, desc=f"sweep {sc.name}", unit="run")
-    runner = Runner(min(BATCH, n_runs), n_threads) if todo else None
-    try:
-        for t, std, name in todo:
-            # one writer per chunk: a second sweep on the same folder waits here, then finds
-            # the chunk done and skips it
-            with file_lock(folder / name):
-                try:
-                    done = _chunk_done(folder, name, t, std, n_runs, seed)
-                except SimulationDataError:
-                    done = False  # (overwrite: the mismatched chunk is redone)
-                if done:
-                    if bar is not None:
-                        bar.update(n_runs)
-                    continue
-                arrays, meta = _simulate_chunk(t, std, n_runs, seed, runner, bar)
-                npz = folder / f"{name}.npz"
-                atomic_write(npz, lambda fh, a=arrays: np.savez(fh, **a))
-                meta["npz_sha256"] = sha256_file(npz)
-                _write_json(folder / f"{name}.json", meta)
-    finally:
-        if runner is not None:
-            runner.close()
-        if bar is not None:
-            bar.close()
+        ex = get_executor(workers, scheduler)
+        desc = f"sweep {sc.name} ({n_runs} runs a chunk)"
+        try:
+            with ex:
+                if isinstance(ex, InProcessExecutor):
+                    # the caller's rollout threads; the chunk's lock is held while it is
+                    # simulated, so a second sweep on the folder waits and then skips it
+                    def task(t, std, name):
+                        with file_lock(folder / name):
+                            if not _chunk_stored(folder, (t, std, name), n_runs, seed):
+                                arrays, meta = simulate_chunk_task(t, std, n_runs, seed, n_threads)
+                                _write_chunk(folder, name, arrays, meta)
+
+                    for _ in ex.as_completed(
+                        task, *zip(*todo, strict=True), desc=desc, progress=progress
+                    ):
+                        pass
+                else:
+                    # one task (one rollout thread) per chunk; this process writes each one as
+                    # it arrives
+                    results = ex.as_completed(
+                        simulate_chunk_task,
+                        [t for t, _, _ in todo],
+                        [std for _, std, _ in todo],
+                        [n_runs] * len(todo),
+                        [seed] * len(todo),
+                        [1] * len(todo),
+                        desc=desc,
+                        progress=progress,
+                    )
+                    for i, (arrays, meta) in results:
+                        name = todo[i][2]
+                        with file_lock(folder / name):
+                            if not _chunk_stored(folder, todo[i], n_runs, seed):
+                                _write_chunk(folder, name, arrays, meta)
+        finally:
+            _close_task_runner()
     seconds = time.perf_counter() - t_start
     manifest = {
         "format": _MANIFEST_FORMAT,
@@ -174,6 +196,51 @@ def generate_sweep(
         return folder
     _write_json(folder / "manifest.json", manifest)
     return folder
+
+
+_TASK_RUNNER: list = []  # (key, Runner) of this process, reused across chunk tasks
+
+
+def _task_runner(batch: int, n_threads: int | None) -> Runner:
+    key = (batch, n_threads)
+    if _TASK_RUNNER and _TASK_RUNNER[0][0] == key:
+        return _TASK_RUNNER[0][1]
+    _close_task_runner()
+    runner = Runner(batch, n_threads)
+    _TASK_RUNNER.append((key, runner))
+    return runner
+
+
+def _close_task_runner() -> None:
+    while _TASK_RUNNER:
+        _TASK_RUNNER.pop()[1].close()
+
+
+def simulate_chunk_task(
+    terrain: str, noise: float, n_runs: int, seed: int, n_threads: int | None = 1
+) -> tuple[dict, dict]:
+    """One sweep chunk, simulated and returned (nothing written): ``(arrays, meta)`` as stored
+    in ``<chunk>.npz`` / ``<chunk>.json`` (less the npz's sha256, added by the writer). A plain
+    top-level function with plain arguments: the task a Dask worker runs."""
+    runner = _task_runner(min(BATCH, int(n_runs)), n_threads)
+    return _simulate_chunk(terrain, float(noise), int(n_runs), int(seed), runner, None)
+
+
+def _chunk_stored(folder: Path, item: tuple, n_runs: int, seed: int) -> bool:
+    """True if the chunk is stored and matches (a concurrent sweep may have written it)."""
+    t, std, name = item
+    try:
+        return _chunk_done(folder, name, t, std, n_runs, seed)
+    except SimulationDataError:
+        return False  # (overwrite: the mismatched chunk is redone)
+
+
+def _write_chunk(folder: Path, name: str, arrays: dict, meta: dict) -> None:
+    """npz, then json (with the npz's sha256), each atomically; call under the chunk's lock."""
+    npz = folder / f"{name}.npz"
+    atomic_write(npz, lambda fh, a=arrays: np.savez(fh, **a))
+    meta["npz_sha256"] = sha256_file(npz)
+    _write_json(folder / f"{name}.json", meta)
 
 
 def _check_level(v: float) -> float:
@@ -364,12 +431,28 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--threads", type=int, default=None, help="rollout threads")
     parser.add_argument("--overwrite", action="store_true", help="regenerate mismatched chunks")
     parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="run the chunks on a local Dask cluster of N"
+    )
+    parser.add_argument(
+        "--scheduler",
+        default=None,
+        help="run the chunks on the Dask scheduler at ADDRESS (default: $THESIS_SCHEDULER)",
+    )
     args = parser.parse_args(argv)
     sc = _resolve_scale(args.scale)
     t0 = time.perf_counter()
-    folder = generate_sweep(
-        sc, n_threads=args.threads, overwrite=args.overwrite, progress=not args.no_progress
-    )
+    try:
+        folder = generate_sweep(
+            sc,
+            n_threads=args.threads,
+            overwrite=args.overwrite,
+            progress=not args.no_progress,
+            workers=args.workers,
+            scheduler=args.scheduler,
+        )
+    except (SchedulerUnreachable, ValueError) as err:
+        parser.exit(2, f"error: {err}\n")
     seconds = time.perf_counter() - t0
     sweep = load_sweep(sc, generate=False)
     total = sum(c["n_runs"] for c in sweep.drop_table)
