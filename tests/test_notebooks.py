@@ -80,3 +80,33 @@ def test_runner_shuts_its_kernel_down(tmp_path):
             return
         __import__("time").sleep(0.1)
     raise AssertionError(f"kernel {pid} still runs after the notebook finished")
+
+
+def test_runner_skips_up_to_date_notebooks_and_reruns_changed_ones(tmp_path, monkeypatch, capsys):
+    from thesislib.runner import main
+
+    figs = tmp_path / "figures"
+    monkeypatch.setenv("THESIS_FIGURES_DIR", str(figs))
+    monkeypatch.setenv("THESIS_RECORDINGS_DIR", str(tmp_path / "rec"))
+    nb = tmp_path / "94_out.py"
+    code = "# %%\nimport os, pathlib\np = pathlib.Path(os.environ['THESIS_FIGURES_DIR'])\n"
+    code += "p.mkdir(exist_ok=True)\n(p / 'fig_x.csv').write_text('a,b\\n1,{}\\n')\n"
+    nb.write_text(code.format(1))
+    out = ["--out", str(tmp_path / "build")]
+
+    def run(*extra):
+        assert main([str(nb), *out, *extra]) == 0
+        return capsys.readouterr().out
+
+    assert "done in" in run()
+    assert "up to date, skipped" in run()
+    assert "done in" in run("--force")
+    nb.write_text(code.format(2))  # the notebook changed
+    assert "done in" in run()
+    assert "up to date" in run()
+    (figs / "fig_x.csv").unlink()  # an output is gone
+    assert "done in" in run()
+    (figs / "fig_x.csv").write_text("edited")  # an output was changed by hand
+    assert "done in" in run()
+    monkeypatch.setenv("SCALE", "full")  # another scale
+    assert "done in" in run()
