@@ -327,7 +327,7 @@ def minimal_xor_figure(runs, datasets, n: int = 2):
             if abs(w[1, h]) > 1e-12:
                 ax.plot(grid, -(w[0, h] * grid + b[h]) / w[1, h], "k--", lw=1)
         ax.set(xlim=(0, 1), ylim=(0, 1), xlabel="$x_1$", ylabel="$x_2$", aspect="equal")
-        ax.set_title("the two lines of the hidden neurons (dashed); shading: output > 0.5")
+        ax.set_title("hidden neurons' lines (dashed), output > 0.5 shaded", fontsize=10)
         ax.legend(loc="upper center", fontsize=8, markerscale=4)
     fig.suptitle("Fig 3.12a: minimal XOR networks found by pruning [2, 100, 1]")
     fig.tight_layout()
