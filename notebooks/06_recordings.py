@@ -96,7 +96,9 @@ assert np.array_equal(atrf, values[:, SENSOR_NAMES.index("ATRf")].astype(float))
 # `xor_training.rrd` draws the [2, 100, 1] network per epoch (red positive, blue negative
 # weights; width by magnitude), the data of Fig 3.11 over the decision regions, and the
 # accuracy and error curves; `xor_pruning.rrd` replays the pruning run of section 5.2.1 on a
-# `pruning_step` timeline: lines vanish as synapses are removed, dead neurons disappear.
+# `pruning_step` timeline: lines vanish as synapses are removed, dead neurons disappear, and
+# each step is logged as accepted or rejected with the live structure (a rejected step's
+# accuracy dip is the candidate's; the network drawn is the one kept).
 
 # %%
 train_path, prune_path = record_xor_views(RECORDINGS_DIR, seed=0)
@@ -113,7 +115,8 @@ def draw_logged_network(ax, rec, row, title):
         rgba = [(int(c) >> s & 255) / 255 for s in (24, 16, 8, 0)]
         ax.plot(xy[:, 0], xy[:, 1], color=rgba[:3], lw=0.3 + 40 * r, alpha=0.7)
     pts = logged(rec["/network/neurons"], "Points2D:positions", row=row)
-    ax.scatter(pts[:, 0], pts[:, 1], s=12, color="k", zorder=3)
+    radii = np.asarray(rec["/network/neurons"]["Points2D:radii"].iloc[row])  # scaled to spacing
+    ax.scatter(pts[:, 0], pts[:, 1], s=30 * (radii / 0.08) ** 2, color="k", zorder=3)
     ax.set_title(title)
     ax.axis("off")
 
@@ -138,7 +141,6 @@ for key, label, style in (
 ):
     s = pr[f"/pruning/synapses/{key}"]
     axes[3].plot(s["pruning_step"], logged(s, "Scalars:scalars"), style, label=label)
-axes[3].legend(fontsize=8, loc="lower left")
 axes[3].set_yscale("log")
 axes[3].set_xlabel("pruning_step")
 axes[3].set_ylabel("synapses left")
@@ -151,10 +153,26 @@ ax3.plot(
     color="C2",
     label="validation accuracy",
 )
+rejected = pr.get("/pruning/accuracy/rejected_step")  # the steps the loop rejected
+if rejected is not None:
+    ax3.plot(
+        rejected["pruning_step"],
+        logged(rejected, "Scalars:scalars"),
+        "x",
+        color="tab:red",
+        ms=9,
+        mew=2,
+        label="rejected step (network kept)",
+    )
+handles = [h for ax in (axes[3], ax3) for h in ax.get_legend_handles_labels()[0]]
+ax3.legend(handles=handles, fontsize=8, loc="lower left")
 ax3.set_ylim(0.5, 1.01)
 ax3.set_ylabel("validation accuracy", color="C2")
 axes[3].set_title("pruning run (logged series)")
 save_figure(fig, "recording_xor_still")
+# the recording's step log: accepted or rejected, and the live structure
+for line in pr["/pruning/log"]["TextLog:text"].iloc[-3:]:
+    print(line[0])
 
 # %% [markdown]
 # To watch them: `rerun recordings/gait_gravel.rrd`, `rerun recordings/xor_training.rrd`,

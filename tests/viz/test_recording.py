@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from thesislib.nn import FeedForwardNetwork
-from thesislib.viz.recording import network_lines, read_rrd, record_gait, record_training
+from thesislib.viz.recording import logged, network_lines, read_rrd, record_gait, record_training
 from thesislib.xor_mnist import make_xor
 
 
@@ -113,6 +113,15 @@ def test_pruning_recording_round_trip(tmp_path):
     assert [len(s) for s in drawn] == [net.n_synapses for net in steps]
     assert steps[-1].n_synapses == result.network.n_synapses  # the last drawing is the minimum
     np.testing.assert_array_equal(df["accepted net synapses"], [s.n_synapses for s in steps])
+    # every step is in the text log, the rejected ones marked (the loop ends on a rejection)
+    assert list(rec["/pruning/log"]["pruning_step"]) == list(range(n))
+    rejected = result.history.index[result.history["retrained"] == False].tolist()  # noqa: E712
+    assert rejected and rejected[-1] == n - 1
+    assert list(rec["/pruning/accuracy/rejected_step"]["pruning_step"]) == rejected
+    texts = [t[0] for t in rec["/pruning/log"]["TextLog:text"]]
+    assert all(("REJECTED" in texts[k]) == (k in rejected) for k in range(n))
+    inputs = rec["/pruning/neurons/input_neurons_left"]
+    np.testing.assert_array_equal(_scalar(inputs), result.history["input neurons left"])
     with pytest.raises(ValueError, match="networks for"):
         record_pruning(steps[:-1], result.history, tmp_path / "bad.rrd")
 
@@ -184,3 +193,261 @@ def test_gait_recording_bad_run_index(tmp_path, run):
     with pytest.raises(ValueError, match="run must be an integer >= 0"):
         record_gait("ice", tmp_path / "x.rrd", run=run)
     assert not list(tmp_path.iterdir())
+
+
+# --------------------------------------------------------------------------- viewer layout (issue: web viewer)
+def _first(df, col):
+    """The first non-null value of a blueprint frame's column (properties come in several rows)."""
+    for v in df[col] if col in df.columns else []:
+        if v is not None and not (np.ndim(v) == 0 and v != v):
+            return v
+    return None
+
+
+def _views(bp) -> dict:
+    """``{view path: {"class", "name", "origin", <property>: frame}}`` of a blueprint."""
+    views = {}
+    for key, df in bp.items():
+        parts = key.split("/")
+        if len(parts) == 3 and parts[1] == "view":
+            views.setdefault(key, {}).update(
+                {
+                    "class": _first(df, "ViewBlueprint:class_identifier")[0],
+                    "name": _first(df, "ViewBlueprint:display_name")[0],
+                    "origin": _first(df, "ViewBlueprint:space_origin")[0],
+                }
+            )
+        elif len(parts) == 4 and parts[1] == "view":
+            views.setdefault("/".join(parts[:3]), {})[parts[3]] = df
+    return views
+
+
+def _series_under(rec, origin: str) -> dict:
+    return {
+        k: _scalar(v)
+        for k, v in rec.items()
+        if k.startswith(f"/{origin}/") and "Scalars:scalars" in v
+    }
+
+
+def _assert_legend_off_the_curves(rec, view):
+    """The y range leaves the legend's corner free: all data below (top corner) or above
+    (bottom corner) the share of the axis a legend of that many lines needs (5 % each)."""
+    series = _series_under(rec, view["origin"])
+    assert series, view["name"]
+    legend = view["PlotLegend"]
+    assert bool(_first(legend, "PlotLegend:visible")[0]), view["name"]
+    corner = int(_first(legend, "PlotLegend:corner")[0])  # 1 LeftTop 2 RightTop 3/4 ...Bottom
+    assert "ScalarAxis" in view, f"{view['name']}: no y range, the legend covers the curves"
+    lo, hi = _first(view["ScalarAxis"], "ScalarAxis:range")[0]
+    data = np.concatenate(list(series.values()))
+    need = 0.05 * len(series) * (hi - lo)
+    if corner in (1, 2):
+        assert data.max() <= hi - need and data.min() >= lo, view["name"]
+    else:
+        assert data.min() >= lo + need and data.max() <= hi, view["name"]
+
+
+def _assert_shared_panels(bp, timeline):
+    from thesislib.viz.recording.rrd import COLLAPSE_PANELS
+
+    state = 2 if COLLAPSE_PANELS else 3  # PanelState: Collapsed 2, Expanded 3
+    for panel in ("/blueprint_panel", "/selection_panel"):
+        assert int(_first(bp[panel], "PanelBlueprint:state")[0]) == state, panel
+    assert int(_first(bp["/time_panel"], "TimePanelBlueprint:state")[0]) == state
+    assert _first(bp["/time_panel"], "TimePanelBlueprint:timeline")[0] == timeline
+
+
+@pytest.fixture(scope="module")
+def gait_ice(tmp_path_factory):
+    path = tmp_path_factory.mktemp("gait") / "gait_ice.rrd"
+    record_gait("ice", path, seed=1)
+    return path
+
+
+def test_gait_view_follows_the_trunk_with_solid_shapes(gait_ice):
+    import rerun as rr
+
+    from thesislib.viz.recording import read_blueprint
+
+    rec, bp = read_rrd(gait_ice), read_blueprint(gait_ice)
+    views = _views(bp)
+    (view3d,) = [v for v in views.values() if v["class"] == "3D"]
+    eye = view3d["EyeControls3D"]
+    track = _first(eye, "EyeControls3D:tracking_entity")[0]
+    assert track == "world/robot/trunk/trunk"
+    assert "Boxes3D:half_sizes" in rec[f"/{track}"]  # it has a shape the viewer can follow
+    start = logged(rec["/world/robot/trunk"], "Transform3D:translation")[0]
+    np.testing.assert_allclose(_first(eye, "EyeControls3D:look_target")[0], start, atol=1e-6)
+    pos = np.asarray(_first(eye, "EyeControls3D:position")[0])
+    assert pos[2] > start[2]  # looking down onto the robot
+    # every robot shape is filled, none a see-through wireframe
+    shapes = {
+        k: v
+        for k, v in rec.items()
+        if k.startswith("/world/robot/") and any(c.endswith(":fill_mode") for c in v.columns)
+    }
+    kinds = {
+        c.split(":")[0] for v in shapes.values() for c in v.columns if c.endswith(":fill_mode")
+    }
+    assert kinds == {"Boxes3D", "Capsules3D", "Ellipsoids3D"} and len(shapes) == 31
+    solid = rr.components.FillMode.Solid.value
+    for k, v in shapes.items():
+        (col,) = [c for c in v.columns if c.endswith(":fill_mode")]
+        assert int(v[col].iloc[0][0]) == solid, k
+    n_robot_geoms = sum(
+        1 for k, v in rec.items() if k.startswith("/world/robot/") and k.count("/") == 4
+    )
+    assert n_robot_geoms == len(shapes)  # no shape without a fill mode
+
+
+def test_gait_plots_name_units_and_keep_legends_off_the_curves(gait_ice):
+    from thesislib.viz.recording import read_blueprint
+
+    rec, bp = read_rrd(gait_ice), read_blueprint(gait_ice)
+    series = {v["origin"]: v for v in _views(bp).values() if v["class"] == "TimeSeries"}
+    assert set(series) == {
+        "sensors/angles/thoraco_TC",
+        "sensors/angles/coxa_CTr",
+        "sensors/angles/femur_FTi",
+        "sensors/foot_contact",
+        "cpg",
+    }
+    for origin, view in series.items():
+        unit = "lpzrobots units" if "angles" in origin else "0-1" if "foot" in origin else "-1..1"
+        assert f"({unit}" in view["name"] or unit in view["name"], view["name"]
+        _assert_legend_off_the_curves(rec, view)
+    assert len(_series_under(rec, "sensors/foot_contact")) == 6
+    # no column stacks more than three plots: each keeps the height of a 6-line legend
+    for key, df in bp.items():
+        if (
+            key.startswith("/container/")
+            and int(_first(df, "ContainerBlueprint:container_kind")[0]) == 3
+        ):
+            inside = [c for c in _first(df, "ContainerBlueprint:contents") if c.startswith("view/")]
+            plots = [c for c in inside if series.get(_views(bp)[f"/{c}"]["origin"])]
+            assert len(plots) <= 3, key
+    _assert_shared_panels(bp, "sim_time")
+
+
+def test_training_view_keeps_100_neurons_apart_and_shares_the_layout(tmp_path):
+    from thesislib.viz.recording import read_blueprint
+    from thesislib.viz.recording.training_views import NETWORK_BOUNDS
+
+    X, y = make_xor(0)
+    net = FeedForwardNetwork([2, 100, 1], seed=1)
+    path = tmp_path / "train.rrd"
+    record_training(net, X[:100], y[:100], path, epochs=1, learning_rate=0.5)
+    rec, bp = read_rrd(path), read_blueprint(path)
+    pts = logged(rec["/network/neurons"], "Points2D:positions", row=0)
+    radii = np.asarray(rec["/network/neurons"]["Points2D:radii"].iloc[0])
+    hidden = np.isclose(pts[:, 0], 5.0)
+    assert hidden.sum() == 100
+    gap = np.diff(np.sort(pts[hidden, 1])).min()
+    assert 2 * radii[hidden].max() < 0.75 * gap  # dots, not a bar
+    assert 2 * np.asarray(rec["/network/synapses"]["LineStrips2D:radii"].iloc[0]).max() < gap
+    labels = list(rec["/network/layers"]["Points2D:labels"].iloc[0])
+    assert labels == ["inputs: 2", "hidden 1: 100", "outputs: 1"]
+    views = _views(bp)
+    (network,) = [v for v in views.values() if v["origin"] == "network"]
+    xr, yr = (
+        _first(network["VisualBounds2D"], "VisualBounds2D:range")[0][k]
+        for k in ("x_range", "y_range")
+    )
+    np.testing.assert_allclose([xr, yr], NETWORK_BOUNDS)
+    assert xr[0] < pts[:, 0].min() and pts[:, 0].max() < xr[1]
+    assert yr[0] < pts[:, 1].min() and pts[:, 1].max() < yr[1]
+    plots = [v for v in views.values() if v["class"] == "TimeSeries"]
+    assert {v["name"] for v in plots} == {
+        "accuracy (fraction correct)",
+        "error (mean SSE per sample, Eq 3.7)",
+    }
+    for view in plots:
+        _assert_legend_off_the_curves(rec, view)
+    _assert_shared_panels(bp, "epoch")
+
+
+def _synthetic_pruning_run():
+    """A [2, 6, 1] net pruned in three steps: accepted, rejected (input 0 would die), accepted."""
+    from thesislib.pruning.history import history_frame, history_row
+
+    def cut(net, layer, pairs):
+        mask = np.zeros(net.weights[layer].shape, dtype=bool)
+        for i, j in pairs:
+            mask[i, j] = True
+        return net.copy().remove_synapses(layer, mask)
+
+    net = FeedForwardNetwork([2, 6, 1], seed=0)
+    a = cut(net, 0, [(0, 0), (1, 0), (0, 1)])  # hidden neuron 0 dies
+    b = cut(a, 0, [(0, j) for j in range(6)])  # input 0 dies: rejected
+    c = cut(a, 1, [(5, 0)])
+    rows = [
+        history_row(0, 50, None, net, float("nan"), None, None, 0.98, 0.97, 0.0),
+        history_row(1, 50, 3, a, 0.9, True, 2, 0.96, 0.95, 0.1),
+        history_row(2, 50, 6, b, 0.55, False, 10, 0.6, 0.58, 0.1),
+        history_row(3, 20, 1, c, 0.95, True, 0, 0.95, 0.94, 0.1),
+    ]
+    return [net, a.copy(), a.copy(), c], history_frame(rows)
+
+
+def test_pruning_view_marks_accepted_and_rejected_steps(tmp_path):
+    from thesislib.viz.recording import read_blueprint, record_pruning
+    from thesislib.viz.recording.training_views import NETWORK_BOUNDS
+
+    steps, history = _synthetic_pruning_run()
+    path = tmp_path / "prune.rrd"
+    df = record_pruning(steps, history, path)
+    rec, bp = read_rrd(path), read_blueprint(path)
+    assert list(df["status"]) == ["initial", "accepted", "rejected", "accepted"]
+    # input neurons have their own plot, not the synapse axis
+    assert not [k for k in rec if k.startswith("/pruning/synapses/") and "input" in k]
+    inputs = rec["/pruning/neurons/input_neurons_left"]
+    np.testing.assert_array_equal(_scalar(inputs), [2, 2, 1, 2])
+    np.testing.assert_array_equal(_scalar(rec["/pruning/neurons/accepted_net"]), [2, 2, 2, 2])
+    # which steps were accepted / rejected, and the accepted network's accuracy (no dip)
+    assert list(rec["/pruning/accuracy/rejected_step"]["pruning_step"]) == [2]
+    assert list(rec["/pruning/accuracy/accepted_step"]["pruning_step"]) == [1, 3]
+    assert list(rec["/pruning/synapses/rejected_step"]["pruning_step"]) == [2]
+    np.testing.assert_allclose(
+        _scalar(rec["/pruning/accuracy/accepted_net"]), [0.98, 0.96, 0.96, 0.95]
+    )
+    log = rec["/pruning/log"]
+    assert list(log["pruning_step"]) == [0, 1, 2, 3]
+    text = [t[0] for t in log["TextLog:text"]]
+    assert [lv[0] for lv in log["TextLog:level"]] == ["INFO", "INFO", "WARN", "INFO"]
+    assert "ACCEPTED" in text[1] and "network now [2, 5, 1], 15 synapses" in text[1]
+    assert "REJECTED" in text[2] and "candidate [1, 5, 1]" in text[2]
+    assert "network stays [2, 5, 1], 15 synapses" in text[2]
+    assert "network now [2, 4, 1], 14 synapses" in text[3]
+    structure = [t[0] for t in rec["/network/structure"]["TextDocument:text"]]
+    assert structure == ["[2, 6, 1]", "[2, 5, 1]", "[2, 5, 1]", "[2, 4, 1]"]
+    assert list(rec["/network/layers"]["Points2D:labels"].iloc[-1]) == [
+        "inputs: 2",
+        "hidden 1: 4/6",
+        "outputs: 1",
+    ]
+    views = _views(bp)
+    names = {v["origin"]: v["name"] for v in views.values()}
+    assert names["pruning/synapses"] == "synapses left (count)"
+    assert names["pruning/neurons"] == "input neurons left (count)"
+    assert names["pruning/accuracy"] == "accuracy (fraction correct)"
+    assert {v["class"] for v in views.values() if v["origin"] == "pruning/log"} == {"TextLog"}
+    (network,) = [v for v in views.values() if v["origin"] == "network"]
+    rng = _first(network["VisualBounds2D"], "VisualBounds2D:range")[0]
+    np.testing.assert_allclose([rng["x_range"], rng["y_range"]], NETWORK_BOUNDS)  # no re-zoom
+    for view in views.values():
+        if view.get("class") == "TimeSeries":
+            _assert_legend_off_the_curves(rec, view)
+    _assert_shared_panels(bp, "pruning_step")
+
+
+def test_legend_room_keeps_the_corner_free():
+    from thesislib.viz.recording.rrd import legend_room
+
+    data = [np.array([0.2, 0.9]), np.array([0.5])]
+    for corner in ("RightTop", "LeftTop"):
+        lo, hi = legend_room(data, 6, corner)
+        assert lo < 0.2 and 0.9 <= hi - 0.06 * 6 * (hi - lo)
+    lo, hi = legend_room(data, 2, "RightBottom")
+    assert 0.2 >= lo + 0.06 * 2 * (hi - lo) and hi > 0.9
+    assert legend_room([np.array([np.nan, 3.0, 3.0])], 1)[0] < 3.0  # flat and NaN-safe

@@ -3,7 +3,10 @@
 The thesis had a GUI that drew the network and its training live (section 3.3). Here the same
 views are rerun recordings, replayed with ``rerun path.rrd``:
 
-- :mod:`~thesislib.viz.recording.rrd` streams, atomic files, :func:`read_rrd`, :func:`logged`;
+- :mod:`~thesislib.viz.recording.rrd` streams, atomic files, :func:`read_rrd`, :func:`logged`,
+  :func:`read_blueprint`, and the blueprint helpers every recording shares (``blueprint``,
+  ``follow_view_3d``, ``series_view``, ``fixed_view_2d``: same panels, a camera that follows
+  the robot, plots named with units whose legends keep off the curves);
 - :mod:`~thesislib.viz.recording.training_views` :func:`record_training`,
   :func:`record_pruning`, :func:`record_xor_views`;
 - :mod:`~thesislib.viz.recording.gait` :func:`record_gait`;
@@ -18,12 +21,13 @@ from pathlib import Path
 from ...config import recordings_dir
 from ..network import network_layout, network_lines
 from .gait import record_gait
-from .rrd import logged, read_rrd
+from .rrd import logged, read_blueprint, read_rrd
 from .training_views import record_pruning, record_training, record_xor_views
 
 __all__ = [
     "RECORDINGS_DIR",
     "read_rrd",
+    "read_blueprint",
     "logged",
     "network_layout",
     "network_lines",

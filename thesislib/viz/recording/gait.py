@@ -1,8 +1,9 @@
 """Rerun recording of one simulated gait session: :func:`record_gait`.
 
-The robot's bodies moving over the terrain (3D), the 18 joint angles, 6 foot contacts and the 2
-CPG outputs as time series on the ``sim_time`` timeline, the terrain name, its (noised)
-features and the run's seed as static text.
+The robot's bodies moving over the terrain (3D, solid shapes, the camera following the trunk),
+the 18 joint angles, 6 foot contacts and the 2 CPG outputs as time series on the ``sim_time``
+timeline (views named with their units), the terrain name, its (noised) features and the run's
+seed as static text.
 """
 
 from __future__ import annotations
@@ -11,12 +12,21 @@ from pathlib import Path
 
 import numpy as np
 
-from .rrd import check_rrd_path, recording, send_series
+from .rrd import blueprint, check_rrd_path, follow_view_3d, recording, send_series, series_view
 
 __all__ = ["record_gait"]
 
 #: Table 4.1's grouping of the sensors, for entity paths and the blueprint.
 _SENSOR_GROUP = {"T": "angles/thoraco_TC", "C": "angles/coxa_CTr", "F": "angles/femur_FTi"}
+#: The views' titles and units (lpzrobots' units, :mod:`thesislib.robot.sensors`).
+_GROUP_TITLE = {
+    "angles/thoraco_TC": "TC joint angle",
+    "angles/coxa_CTr": "CTr joint angle",
+    "angles/femur_FTi": "FTi joint angle",
+}
+ANGLE_UNIT = "lpzrobots units, ±1 = joint limits"
+CONTACT_UNIT = "0-1, scaled foot penetration"
+CPG_UNIT = "tanh activation, -1..1"
 
 
 def _sensor_entity(name: str) -> str:
@@ -68,11 +78,15 @@ def _hfield_mesh(model, geom: int, colour: np.ndarray):
     return verts, tris.astype(np.uint32), colours
 
 
-def _log_geoms(rec, model, body_entity) -> None:
-    """Each robot geom once, static, in its body's frame (visual shapes)."""
+def _log_geoms(rec, model, body_entity) -> dict[int, list[str]]:
+    """Each robot geom once, static, in its body's frame (visual shapes, filled).
+
+    Returns each body's geom entities."""
     import mujoco
     import rerun as rr
 
+    solid = rr.components.FillMode.Solid
+    geoms: dict[int, list[str]] = {}
     for g in range(model.ngeom):
         body = int(model.geom_bodyid[g])
         if body == 0:
@@ -84,7 +98,11 @@ def _log_geoms(rec, model, body_entity) -> None:
         entity = f"{body_entity[body]}/{name}"
         if gtype == mujoco.mjtGeom.mjGEOM_BOX:
             shape = rr.Boxes3D(
-                half_sizes=[size], centers=[pos], quaternions=[_wxyz_to_xyzw(quat)], colors=[rgba]
+                half_sizes=[size],
+                centers=[pos],
+                quaternions=[_wxyz_to_xyzw(quat)],
+                colors=[rgba],
+                fill_mode=solid,
             )
         elif gtype == mujoco.mjtGeom.mjGEOM_CAPSULE:
             base = pos + _quat_rotate(quat, [0.0, 0.0, -size[1]])  # rerun: from base along +z
@@ -94,12 +112,57 @@ def _log_geoms(rec, model, body_entity) -> None:
                 translations=[base],
                 quaternions=[_wxyz_to_xyzw(quat)],
                 colors=[rgba],
+                fill_mode=solid,
             )
         elif gtype == mujoco.mjtGeom.mjGEOM_SPHERE:
-            shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], centers=[pos], colors=[rgba])
+            shape = rr.Ellipsoids3D(
+                half_sizes=[[size[0]] * 3], centers=[pos], colors=[rgba], fill_mode=solid
+            )
         else:
             continue
         rec.log(entity, shape, static=True)
+        geoms.setdefault(body, []).append(entity)
+    return geoms
+
+
+def _gait_blueprint(terrain: str, track: str, start, heading, values, cpg):
+    """The gait session's layout: the 3D view following the trunk, the run's text, and the
+    sensor plots (joint angles in tabs per joint type, foot contacts, CPG outputs)."""
+    import rerun.blueprint as rrb
+
+    from ...sim import SENSOR_NAMES
+
+    fwd = np.array([heading[0], heading[1], 0.0]) / max(float(np.hypot(*heading[:2])), 1e-9)
+    left = np.array([-fwd[1], fwd[0], 0.0])
+    view = follow_view_3d(
+        track,
+        origin="world",
+        name=f"AMOS II on {terrain} (camera follows the trunk)",
+        target=start,
+        view_from=-1.0 * fwd + 0.6 * left + np.array([0.0, 0.0, 0.7]),
+    )
+    cols = {g: [] for g in (*_SENSOR_GROUP.values(), "foot_contact")}
+    for j, name in enumerate(SENSOR_NAMES):
+        group = _sensor_entity(name).removeprefix("sensors/").rsplit("/", 1)[0]
+        cols[group].append(values[:, j])
+    angles = [
+        series_view(f"sensors/{g}", _GROUP_TITLE[g], ANGLE_UNIT, values=cols[g])
+        for g in _SENSOR_GROUP.values()
+    ]
+    contacts = series_view(
+        "sensors/foot_contact", "foot contact", CONTACT_UNIT, values=cols["foot_contact"]
+    )
+    cpg_view = series_view("cpg", "CPG output", CPG_UNIT, values=[cpg[:, 0], cpg[:, 1]])
+    return blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                view, rrb.TextDocumentView(origin="run/info", name="run"), row_shares=[4, 1]
+            ),
+            rrb.Vertical(rrb.Tabs(*angles), contacts, cpg_view, row_shares=[3, 3, 2]),
+            column_shares=[3, 2],
+        ),
+        timeline="sim_time",
+    )
 
 
 def record_gait(
@@ -116,10 +179,13 @@ def record_gait(
     seeds, model and controls, so the logged sensor values are the stored ones.
 
     Logged: the heightfield (static mesh coloured by terrain), every robot geom (static, in
-    its body's frame) and each body's pose after every physics step (``sim_time``, int64 ns),
-    the 24 sensors of Table 4.1 at 10 Hz grouped like the table (``sensors/angles/...``,
-    ``sensors/foot_contact/...``), the CPG outputs (``cpg/o1``, ``cpg/o2``), and the terrain
-    name, its noised features and the run's seed (``run/info``, static).
+    its body's frame, filled) and each body's pose after every physics step (``sim_time``,
+    int64 ns), the 24 sensors of Table 4.1 at 10 Hz grouped like the table
+    (``sensors/angles/...``, ``sensors/foot_contact/...``), the CPG outputs (``cpg/o1``,
+    ``cpg/o2``), and the terrain name, its noised features and the run's seed (``run/info``,
+    static). The blueprint (:func:`~thesislib.viz.recording.rrd.blueprint`) opens a 3D view
+    whose camera follows the trunk (:func:`~thesislib.viz.recording.rrd.follow_view_3d`) beside
+    the sensor plots, each named with its unit and its legend kept off the curves.
 
     Returns
     -------
@@ -141,7 +207,6 @@ def record_gait(
     """
     import mujoco
     import rerun as rr
-    import rerun.blueprint as rrb
 
     from ...sim import DROP_REASONS, SENSOR_NAMES, simulate_run
     from ...terrains import FEATURE_NAMES
@@ -155,23 +220,6 @@ def record_gait(
     values = res.values[0]
     model = traj.model
     with recording("thesislib_gait", path, recording_id or f"gait-{terrain}-{seed}-{run}") as rec:
-        groups = [rrb.TimeSeriesView(origin=f"sensors/{g}", name=g) for g in _SENSOR_GROUP.values()]
-        groups.append(rrb.TimeSeriesView(origin="sensors/foot_contact", name="foot contacts"))
-        groups.append(rrb.TimeSeriesView(origin="cpg", name="CPG outputs"))
-        rec.send_blueprint(
-            rrb.Blueprint(
-                rrb.Horizontal(
-                    rrb.Vertical(
-                        rrb.Spatial3DView(origin="world", name=f"AMOS II on {terrain}"),
-                        rrb.TextDocumentView(origin="run/info", name="run"),
-                        row_shares=[4, 1],
-                    ),
-                    rrb.Vertical(*groups),
-                    column_shares=[3, 2],
-                ),
-                collapse_panels=True,
-            )
-        )
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         feats = ", ".join(
             f"{n} {v:.4g}" for n, v in zip(FEATURE_NAMES, res.features[0], strict=True)
@@ -193,7 +241,7 @@ def record_gait(
             b: f"world/robot/{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or b}"
             for b in range(1, model.nbody)
         }
-        _log_geoms(rec, model, body_entity)
+        geoms = _log_geoms(rec, model, body_entity)
 
         # body poses after every physics step, from the stored trajectory (forward kinematics)
         data = mujoco.MjData(model)
@@ -204,6 +252,17 @@ def record_gait(
             data.qpos[:] = traj.qpos[k]
             mujoco.mj_kinematics(model, data)
             xpos[k], xquat[k] = data.xpos, data.xquat
+        trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+        rec.send_blueprint(
+            _gait_blueprint(
+                terrain,
+                geoms[trunk][0],  # the trunk's box: the tracked entity needs a shape of its own
+                xpos[0, trunk],
+                _quat_rotate(xquat[0, trunk], [1.0, 0.0, 0.0]),  # the trunk's long axis: forward
+                values,
+                traj.cpg,
+            )
+        )
         t_ns = np.rint(traj.time * 1e9).astype(np.int64)
         sim_time = lambda t: rr.TimeColumn("sim_time", duration=np.asarray(t, "timedelta64[ns]"))  # noqa: E731
         for b, entity in body_entity.items():

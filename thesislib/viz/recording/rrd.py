@@ -7,7 +7,16 @@ state), geometry logged once as static, series sent whole with ``send_columns``
 :func:`thesislib.store.atomic_path` (a unique temporary name in the target's folder, renamed
 into place): two writers of one file both succeed and leave a whole recording, a failed one
 leaves nothing, a killed one's temporary file is removed by the next write into the folder.
-:func:`read_rrd` reads a file back into pandas (``rerun.chunk.RrdReader``) for tests and stills.
+:func:`read_rrd` reads a file back into pandas (``rerun.chunk.RrdReader``) for tests and stills,
+:func:`read_blueprint` the file's blueprint.
+
+Blueprints (the viewer's layout, sent with each recording) are built with the helpers here so that
+every recording opens alike: :func:`blueprint` (side panels collapsed, :data:`COLLAPSE_PANELS`,
+the simplified time panel on the recording's own timeline), :func:`follow_view_3d` (a 3D view
+whose camera follows one entity, e.g. the robot's trunk, instead of framing the whole ground),
+:func:`series_view` (a time series view named with its unit, its legend in a corner kept free of
+data by :func:`legend_room`) and :func:`fixed_view_2d` (a 2D view that does not re-zoom when the
+drawing shrinks).
 """
 
 from __future__ import annotations
@@ -20,7 +29,24 @@ import numpy as np
 
 from ...store import atomic_path
 
-__all__ = ["check_rrd_path", "recording", "send_series", "read_rrd", "logged"]
+__all__ = [
+    "COLLAPSE_PANELS",
+    "check_rrd_path",
+    "recording",
+    "send_series",
+    "read_rrd",
+    "read_blueprint",
+    "logged",
+    "blueprint",
+    "follow_view_3d",
+    "series_view",
+    "legend_room",
+    "fixed_view_2d",
+]
+
+COLLAPSE_PANELS = True
+"""Every recording's blueprint collapses the blueprint and selection panels and shows the
+simplified time panel (:func:`blueprint`), so that the views get the whole window."""
 
 
 def check_rrd_path(path: str | Path) -> Path:
@@ -67,21 +93,11 @@ def send_series(rec, entity: str, timeline, times, values) -> None:
     )
 
 
-def read_rrd(path: str | Path) -> dict:
-    """Read a recording back: ``{entity_path: pandas.DataFrame}``.
-
-    Each frame has one row per logged row; timeline columns (``sim_time`` as int64 ns,
-    ``epoch``, ``pruning_step``) and one column per component (``"Scalars:scalars"``, ...)
-    holding the logged lists. Static rows have no timeline value.
-    """
+def _frames(reader, store=None) -> dict:
     import pandas as pd
-    from rerun.chunk import RrdReader
 
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"recording not found: {path}")
     frames: dict[str, list] = {}
-    for chunk in RrdReader(str(path)).store().stream():
+    for chunk in reader.stream(store=store):
         batch = chunk.to_record_batch()
         df = batch.to_pandas()
         df = df.drop(columns=[c for c in df.columns if c.startswith("rerun.controls")])
@@ -97,6 +113,38 @@ def read_rrd(path: str | Path) -> dict:
     return out
 
 
+def _reader(path: str | Path):
+    from rerun.chunk import RrdReader
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"recording not found: {path}")
+    return RrdReader(str(path))
+
+
+def read_rrd(path: str | Path) -> dict:
+    """Read a recording back: ``{entity_path: pandas.DataFrame}``.
+
+    Each frame has one row per logged row; timeline columns (``sim_time`` as int64 ns,
+    ``epoch``, ``pruning_step``) and one column per component (``"Scalars:scalars"``, ...)
+    holding the logged lists. Static rows have no timeline value.
+    """
+    return _frames(_reader(path))
+
+
+def read_blueprint(path: str | Path) -> dict:
+    """The blueprint sent with a recording, read like :func:`read_rrd`: ``{path: DataFrame}``.
+
+    Paths are the viewer's (``/viewport``, ``/blueprint_panel``, ``/time_panel``,
+    ``/view/<id>`` with ``ViewBlueprint:display_name`` and ``ViewBlueprint:space_origin``,
+    ``/view/<id>/EyeControls3D``, ``/view/<id>/PlotLegend``, ``/view/<id>/ScalarAxis``, ...).
+    Empty if the file holds no blueprint.
+    """
+    reader = _reader(path)
+    stores = reader.blueprints()
+    return _frames(reader, stores[0]) if stores else {}
+
+
 def logged(df, component: str, row: int | None = None) -> np.ndarray:
     """A component of a :func:`read_rrd` frame as a numpy array.
 
@@ -109,3 +157,132 @@ def logged(df, component: str, row: int | None = None) -> np.ndarray:
         cell = col.iloc[row]
         return np.stack([np.asarray(v) for v in cell]) if len(cell) else np.zeros((0,))
     return np.stack([np.asarray(cell[0]) for cell in col])
+
+
+# --------------------------------------------------------------------------- blueprints
+def blueprint(*parts, timeline: str | None = None):
+    """The blueprint of a recording: ``rrb.Blueprint(*parts)`` with the panels every recording
+    shares.
+
+    The blueprint and selection panels are collapsed (:data:`COLLAPSE_PANELS`) and the time
+    panel is the simplified one (play, scrub) on ``timeline`` (``"sim_time"``, ``"epoch"``,
+    ``"pruning_step"``; default: the viewer's choice), so every recording opens with its views
+    filling the window and its own timeline selected.
+
+    Send it with ``rec.send_blueprint(blueprint(...))``.
+    """
+    import rerun.blueprint as rrb
+
+    state = "collapsed" if COLLAPSE_PANELS else "expanded"
+    return rrb.Blueprint(
+        *parts,
+        rrb.TimePanel(state=state, timeline=timeline),
+        collapse_panels=COLLAPSE_PANELS,
+    )
+
+
+def follow_view_3d(
+    track: str,
+    *,
+    origin: str = "/",
+    name: str | None = None,
+    target=(0.0, 0.0, 0.0),
+    view_from=(-1.0, -1.0, 0.7),
+):
+    """A 3D view whose orbiting camera follows the entity ``track`` (an ``rrb.Spatial3DView``).
+
+    Parameters
+    ----------
+    track : entity path
+        An entity that has a shape of its own (the viewer follows the centre of that entity's
+        bounding box, not its children's), e.g. the trunk's box
+        ``"world/robot/trunk/trunk"``. The camera orbits at 1.5 x the entity's bounding-sphere
+        radius (the viewer's framing of a double-clicked entity); scrolling zooms and dragging
+        orbits without ending the tracking, panning ends it.
+    origin : entity path of the view's space (e.g. ``"world"``)
+    name : the view's title
+    target : (3,) float
+        Where the camera looks before it locks on ``track`` (world frame): e.g. the tracked
+        body's first position.
+    view_from : (3,) float
+        Direction the camera looks from, relative to ``target`` (only the direction matters
+        while tracking): the default is from behind-left, above.
+    """
+    import rerun.blueprint as rrb
+
+    target = np.asarray(target, dtype=float)
+    eye = rrb.EyeControls3D(
+        kind=rrb.Eye3DKind.Orbital,
+        tracking_entity=track,
+        look_target=target,
+        position=target + np.asarray(view_from, dtype=float),
+    )
+    return rrb.Spatial3DView(origin=origin, name=name, eye_controls=eye)
+
+
+def legend_room(values, n_entries: int, corner: str = "RightTop") -> tuple[float, float]:
+    """A y range for ``values`` that leaves the legend's corner free of data.
+
+    The data fill the lower part of the axis (for a ``...Top`` corner; the upper part for a
+    ``...Bottom`` one); the rest, about 6 % of the axis per legend entry plus a margin (at most
+    half), is empty, so a legend of ``n_entries`` lines does not cover the curves.
+    """
+    arrays = [values] if isinstance(values, np.ndarray) else list(values)
+    v = np.concatenate([np.ravel(np.asarray(a, dtype=float)) for a in arrays] + [np.zeros(0)])
+    v = v[np.isfinite(v)]
+    lo, hi = (float(v.min()), float(v.max())) if len(v) else (0.0, 1.0)
+    span = hi - lo if hi > lo else max(abs(hi), 1.0)
+    pad = 0.05 * span
+    room = min(0.5, 0.08 + 0.06 * max(int(n_entries), 1))
+    total = (span + 2 * pad) / (1 - room)
+    if corner.lower().endswith("top"):
+        return lo - pad, lo - pad + total
+    return hi + pad - total, hi + pad
+
+
+def series_view(
+    origin: str,
+    name: str,
+    unit: str,
+    *,
+    values=None,
+    n_entries: int | None = None,
+    corner: str = "RightTop",
+    overrides: dict | None = None,
+    contents=None,
+):
+    """A time series view of the series under ``origin``, titled ``"{name} ({unit})"``.
+
+    Its legend sits in ``corner`` (``"RightTop"``, ``"LeftBottom"``, ...). With ``values`` (the
+    series' values, a list of 1-D arrays, one per series) the y range is :func:`legend_room`'s, so the legend
+    (``n_entries`` lines, default one per array) covers no curve. ``overrides`` maps full entity
+    paths (``"/pruning/accuracy/rejected"``) to visualizers (``rr.SeriesPoints(...).visualizer()``),
+    for series names, markers and colours that stay out of the logged data; ``contents`` is
+    the view's query (default ``"$origin/**"``; e.g. ``["+ $origin/**", "- /path/left/out"]``).
+    """
+    import rerun.blueprint as rrb
+
+    axis_y = None
+    if values is not None:
+        n = len(values) if n_entries is None else n_entries
+        axis_y = rrb.ScalarAxis(range=legend_room(values, n, corner))
+    return rrb.TimeSeriesView(
+        origin=origin,
+        name=f"{name} ({unit})",
+        plot_legend=rrb.PlotLegend(corner=corner, visible=True),
+        axis_y=axis_y,
+        overrides=overrides,
+        contents=contents if contents is not None else "$origin/**",
+    )
+
+
+def fixed_view_2d(origin: str, name: str, x_range, y_range):
+    """A 2D view showing the fixed region ``x_range`` x ``y_range`` (scene units): it does not
+    re-zoom as the drawing changes (a network losing neurons while it is pruned)."""
+    import rerun.blueprint as rrb
+
+    return rrb.Spatial2DView(
+        origin=origin,
+        name=name,
+        visual_bounds=rrb.VisualBounds2D(x_range=x_range, y_range=y_range),
+    )
