@@ -5,12 +5,14 @@ This replaces the thesis's lpzrobots/ODE simulation. The package's modules, bott
 :mod:`~thesislib.sim.model` (the compiled scene, protocol constants, model hash),
 :mod:`~thesislib.sim.failures` (why runs are dropped), :mod:`~thesislib.sim.batch` (seeded
 draws and the rollout-batch engine :class:`Runner`), :mod:`~thesislib.sim.runs`
-(:func:`simulate` and friends) and :mod:`~thesislib.sim.sweep` (the stored sweep and the command
-line ``python -m thesislib.sim``). The public names of all of them are re-exported here.
+(:func:`simulate` and friends), :mod:`~thesislib.sim.sweep` (the stored sweep and the command
+line ``python -m thesislib.sim``) and :mod:`~thesislib.sim.course` (walks across terrain
+patches: :func:`~thesislib.sim.course.simulate_course`). The public names of all of them are re-exported here.
 """
 
 from ..robot.sensors import SENSOR_NAMES, SENSOR_RANGES
-from .batch import BATCH, PreparedBatch, Runner, RunOptions, draw_runs
+from .batch import BATCH, REALISTIC_OPTIONS, PreparedBatch, Runner, RunOptions, draw_runs
+from .course import CourseLayout, CourseRun, Patch, simulate_course, strip_course
 from .failures import DROP_REASONS, MIN_VALID
 from .model import (
     CONTROL_INTERVAL,
@@ -50,6 +52,7 @@ __all__ = [
     "MAX_AMPLITUDE",
     "BATCH",
     "RunOptions",
+    "REALISTIC_OPTIONS",
     "SimResult",
     "RunTrajectory",
     "Sweep",
@@ -71,4 +74,9 @@ __all__ = [
     "sweep_dir",
     "sweep_fingerprint",
     "main",
+    "Patch",
+    "CourseLayout",
+    "CourseRun",
+    "strip_course",
+    "simulate_course",
 ]

@@ -48,7 +48,7 @@ from .model import (
 )
 from .physics import terrain_physics
 
-__all__ = ["BATCH", "RunOptions", "PreparedBatch", "Runner", "draw_runs"]
+__all__ = ["BATCH", "RunOptions", "REALISTIC_OPTIONS", "PreparedBatch", "Runner", "draw_runs"]
 
 BATCH = 100  # runs per mujoco.rollout call
 
@@ -81,6 +81,16 @@ class RunOptions:
             v = getattr(self, name)
             if not np.isfinite(v) or v < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+
+
+#: The realistic protocol of the online classification (notebook 11): a random CPG start phase
+#: (a robot walks onto a terrain at any phase of its gait), control noise 0.02 and sensor noise
+#: 0.01. In degrees: a motor command's unit is half the joint's range (60-75 deg), so control
+#: noise 0.02 is 1.2-1.5 deg per command, about a hobby servo's dead band plus gear backlash
+#: (1-2 deg); Table 4.1's angle range is half the joint range, so sensor noise 0.01 of it is
+#: 0.6-0.75 deg, about a servo potentiometer's noise and resolution (a 10-bit reading over
+#: 300 deg is 0.3 deg), and 0.01 on the foot contacts' [0, 1].
+REALISTIC_OPTIONS = RunOptions(random_phase=True, control_noise=0.02, sensor_noise=0.01)
 
 
 def _check_noise(terrain_noise: float) -> float:
@@ -163,18 +173,19 @@ def _targets(commands: np.ndarray, base: _Base) -> np.ndarray:
 
     Parameters
     ----------
-    commands : ndarray, shape (b, N_SAMPLES, 18)
+    commands : ndarray, shape (b, n, 18)
+        ``n`` control steps (N_SAMPLES for a run).
 
     Returns
     -------
-    ndarray, shape (b, N_STEPS, 18), radians
+    ndarray, shape (b, n * CONTROL_INTERVAL, 18), radians
     """
     goal = motor_to_angle(commands, base.ctrl_low, base.ctrl_high)
-    b = goal.shape[0]
-    out = np.empty((b, N_STEPS, goal.shape[2]))
+    b, n = goal.shape[:2]
+    out = np.empty((b, n * CONTROL_INTERVAL, goal.shape[2]))
     cur = np.broadcast_to(base.home_ctrl, goal[:, 0].shape).copy()
     dmax = MAX_JOINT_SPEED * DT
-    for k in range(N_SAMPLES):
+    for k in range(n):
         g = goal[:, k]
         for j in range(CONTROL_INTERVAL):
             cur += np.clip(g - cur, -dmax, dmax)

@@ -10,6 +10,8 @@ views are rerun recordings, replayed with ``rerun path.rrd``:
 - :mod:`~thesislib.viz.recording.training_views` :func:`record_training`,
   :func:`record_pruning`, :func:`record_xor_views`;
 - :mod:`~thesislib.viz.recording.gait` :func:`record_gait`;
+- :mod:`~thesislib.viz.recording.crossing` :func:`record_crossing` (a walk across terrain
+  patches with the online classifier's prediction and confidence beside the true terrain);
 - ``python -m thesislib.viz.recording`` (``make recordings``) writes them all.
 
 The network drawing is :func:`thesislib.viz.network.network_lines` (re-exported here, with
@@ -20,6 +22,7 @@ from pathlib import Path
 
 from ...config import recordings_dir
 from ..network import network_layout, network_lines
+from .crossing import record_crossing
 from .gait import record_gait
 from .rrd import logged, read_blueprint, read_rrd
 from .training_views import record_pruning, record_training, record_xor_views
@@ -35,6 +38,7 @@ __all__ = [
     "record_pruning",
     "record_xor_views",
     "record_gait",
+    "record_crossing",
 ]
 
 

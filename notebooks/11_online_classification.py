@@ -1,0 +1,269 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#   kernelspec:
+#     display_name: Python 3
+#     language: python
+#     name: python3
+# ---
+
+# %% [markdown]
+# # 11 Online terrain classification while walking
+#
+# Section 4.2 names online classification, so that the robot can choose its gait, as the
+# ultimate goal; the thesis never did it. Under the thesis's protocol every run starts the CPG
+# from the same state, so every 40-step window sees the gait at the same phase. A robot that
+# walks onto a new terrain does not. This notebook:
+#
+# 1. defines a realistic protocol (random CPG phase, control and sensor noise) and measures the
+#    thesis's classifier under it;
+# 2. makes classification work again with windows folded by the robot's own CPG phase, compares
+#    kitt_nn with scikit-learn's classifiers on identical splits, and studies the channels
+#    (extra sensors) and the window length;
+# 3. walks AMOS II across seeded courses of terrain patches and predicts the terrain at every
+#    10 Hz tick: accuracy, time to detect a new terrain, and the per-tick inference time of the
+#    full and the pruned network;
+# 4. writes a rerun recording of one crossing.
+
+# %%
+from dataclasses import asdict
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from thesislib.config import get_scale
+from thesislib.experiments import online
+from thesislib.experiments.online_data import (
+    CHANNEL_SETS,
+    EXTRA_NOISE_SCALE,
+    online_budget,
+    realistic_runs,
+)
+from thesislib.sim import REALISTIC_OPTIONS
+from thesislib.terrains import TERRAIN_NAMES
+from thesislib.viz.style import save_figure, save_table, setup_style
+
+setup_style()
+scale = get_scale()
+budget = online_budget(scale)
+print(budget)
+print(REALISTIC_OPTIONS)
+runs = realistic_runs(budget.runs_per_terrain, seed=0, progress=True)
+print(f"{len(runs)} realistic runs ({budget.runs_per_terrain} per terrain requested)")
+study_key = {"runs": runs.config, "budget": asdict(budget)}
+
+# %% [markdown]
+# ## The realistic protocol, and the thesis's classifier under it
+# `REALISTIC_OPTIONS`: the CPG starts at a random phase; control noise 0.02 (1.2-1.5 degrees per
+# command: a hobby servo's dead band plus gear backlash); sensor noise 0.01 of Table 4.1's range
+# (0.6-0.75 degrees on an angle, about a servo potentiometer's noise and resolution; 0.01 on a
+# foot contact). First measured: kitt_nn trained on ds_01 (the thesis protocol) and tested on
+# the thesis's 40-step vectors of realistic runs.
+
+# %%
+transfer = online.cached_study(
+    "thesis_transfer",
+    study_key,
+    lambda: pd.DataFrame([online.thesis_transfer(runs, budget, scale)]),
+)
+transfer.round(3)
+
+# %% [markdown]
+# ## Phase-folded windows
+# The controller knows the phase of its CPG, `atan2(o2, o1)`. Each window's features are, per
+# channel, its mean in each of 8 phase bins (a stride profile, averaged over the window's
+# strides), its mean and its standard deviation (`thesislib.features.online`). The same run
+# splits (80/10/10 by run, seeded per observation) for every classifier; windows of one run
+# never straddle two splits.
+
+# %%
+compare = online.cached_study(
+    "classifiers",
+    study_key,
+    lambda: online.compare_classifiers(
+        runs, budget, [{"kind": "raw"}, {"kind": "phase"}], progress=True
+    ),
+)
+summary = compare.groupby(["kind", "classifier"]).accuracy.agg(["mean", "std", "count"]).round(3)
+table = summary.reset_index().rename(columns={"kind": "features"})
+table.insert(0, "protocol", "realistic")
+thesis_rows = pd.DataFrame(
+    [
+        {
+            "protocol": "thesis (ds_01) -> thesis",
+            "features": "raw",
+            "classifier": "kitt",
+            "mean": transfer.thesis_test_accuracy[0],
+        },
+        {
+            "protocol": "thesis (ds_01) -> realistic",
+            "features": "raw",
+            "classifier": "kitt",
+            "mean": transfer.realistic_accuracy[0],
+        },
+    ]
+)
+table = pd.concat([thesis_rows, table], ignore_index=True)
+table = table.set_index(["protocol", "features", "classifier"])
+save_table(table, "online_protocols")
+table
+
+# %%
+fig, ax = plt.subplots(figsize=(8, 4))
+piv = compare.pivot_table(index="classifier", columns="kind", values="accuracy", aggfunc="mean")
+err = compare.pivot_table(index="classifier", columns="kind", values="accuracy", aggfunc="std")
+piv.plot.bar(ax=ax, yerr=err, capsize=3, rot=0)
+ax.axhline(0.85, color="k", ls="--", lw=1, label="target 0.85")
+ax.axhline(1 / 14, color="grey", ls=":", lw=1, label="chance")
+ax.set_ylabel("test accuracy (40-step windows)")
+ax.set_title(f"Realistic protocol, 14 terrains: raw vs phase-folded windows ({scale.name})")
+ax.legend(title="features", loc="upper left")
+save_figure(fig, "online_classifiers.png")
+
+# %% [markdown]
+# ## Channels and window length
+# The extra channels a robot could have: the actuator torques (servo current sensing) and the
+# trunk's IMU, noised like the sensors at the same fraction of their range
+# (`EXTRA_NOISE_SCALE`). Then kitt_nn's accuracy against the window length.
+
+# %%
+print("extra-channel noise scale (units per unit of range):", EXTRA_NOISE_SCALE)
+sensors = online.cached_study(
+    "channels",
+    study_key,
+    lambda: online.compare_classifiers(
+        runs, budget, [{"channel_set": c} for c in CHANNEL_SETS], classifiers=("kitt",)
+    ),
+)
+windows = online.cached_study(
+    "window_length",
+    study_key,
+    lambda: online.compare_classifiers(
+        runs, budget, [{"window": w} for w in budget.window_lengths], classifiers=("kitt",)
+    ),
+)
+sens_table = sensors.groupby("channel_set").accuracy.agg(["mean", "std"]).round(3)
+win_table = windows.groupby("window").accuracy.agg(["mean", "std"]).round(3)
+save_table(sens_table, "online_channels")
+save_table(win_table, "online_window_length")
+fig, axes = plt.subplots(1, 2, figsize=(12, 4))
+sens_table["mean"].reindex(list(CHANNEL_SETS)).plot.barh(
+    ax=axes[0], xerr=sens_table["std"].reindex(list(CHANNEL_SETS)), capsize=3
+)
+axes[0].set_xlabel("kitt_nn test accuracy")
+axes[0].set_title("Channels (realistic protocol, 40-step windows)")
+axes[1].errorbar(win_table.index, win_table["mean"], yerr=win_table["std"], marker="o", capsize=3)
+axes[1].set_xlabel("window length (ticks at 10 Hz)")
+axes[1].set_ylabel("kitt_nn test accuracy")
+axes[1].set_title("Accuracy against window length")
+axes[1].axhline(0.85, color="k", ls="--", lw=1)
+save_figure(fig, "online_channels_window_length.png")
+pd.concat({"channels": sens_table, "window": win_table})
+
+# %% [markdown]
+# ## The online classifier, full and pruned
+# kitt_nn [240, 20, 14] on phase-folded 40-step windows of the 24 sensors, trained on
+# observation 0's training runs, then pruned with section 3.4's algorithm (the terrain
+# protocol's levels and learning rate) to the dense validation accuracy minus 0.02, and
+# compacted (dead inputs and neurons dropped).
+
+# %%
+clf, fit_info = online.fit_online(runs, budget)
+pruned, prune_result = online.prune_online(clf, fit_info["data"], key={"scale": scale.name})
+nets = pd.DataFrame(
+    [
+        {"network": "full", "synapses": clf.n_synapses, **clf.info},
+        {"network": "pruned", **pruned.info},
+    ]
+).set_index("network")
+save_table(nets, "online_networks")
+nets
+
+# %% [markdown]
+# ## Walking across terrain patches
+# Seeded courses of strips (each patch its own MuJoCo heightfield geom with its terrain's
+# contact parameters and amplitude; `thesislib.sim.course`), never used in training. The robot
+# starts in the first strip at a random pose and walks the realistic protocol. At every tick
+# the classifier predicts from the most recent window. The true terrain is the one under the
+# trunk; a new terrain counts as detected once it is predicted for 1 s in a row
+# (`DETECTION_HOLD`), and the time to detect runs from the boundary to the start of that run.
+# Walks that flip or leave the ground are dropped and counted. The per-tick accuracy counts
+# every tick, the 4 s after each boundary too (the window still holds the old terrain); the
+# settled accuracy only ticks at least 4 s past the last boundary.
+
+# %%
+course_runs = online.simulate_courses(budget.courses, budget.course_patches)
+evals = online.evaluate_courses({"full": clf, "pruned": pruned}, course_runs)
+timing = {
+    name: online.tick_time(c, course_runs[0]) for name, c in (("full", clf), ("pruned", pruned))
+}
+rows = []
+for name, ev in evals.items():
+    d = ev.detections.detect_s
+    rows.append(
+        {
+            "network": name,
+            "courses": len(course_runs),
+            "dropped courses": budget.courses - len(course_runs),
+            "boundaries": len(d),
+            "per-tick accuracy": ev.accuracy,
+            "settled accuracy (>= 4 s after a boundary)": ev.settled_accuracy(4.0),
+            "median detect (s)": ev.median_detect,
+            "p90 detect (s)": ev.p90_detect,
+            "undetected": int(np.isinf(d).sum()),
+            "network per tick (us)": timing[name]["network_us"],
+            "tick with features (us)": timing[name]["tick_us"],
+        }
+    )
+detect_table = pd.DataFrame(rows).set_index("network")
+save_table(detect_table, "online_detection")
+detect_table
+
+# %%
+show = min(3, len(course_runs))
+fig, axes = plt.subplots(show, 1, figsize=(12, 2.6 * show), squeeze=False, sharex=True)
+ticks = evals["full"].ticks
+for c in range(show):
+    ax = axes[c, 0]
+    t = ticks[ticks.course == c]
+    ax.step(t.time, t.truth, where="post", color="k", lw=2, label="true terrain")
+    sc = ax.scatter(t.time, t.pred, c=t.confidence, cmap="viridis", s=8, vmin=0, vmax=1)
+    for b in course_runs[c].boundaries:
+        ax.axvline(course_runs[c].time[b], color="r", lw=0.8, ls="--")
+    used = sorted(set(t.truth) | set(t.pred))
+    ax.set_yticks(used, [TERRAIN_NAMES[i] for i in used])
+    ax.set_ylabel("terrain")
+    ax.set_title(f"course {c}: {' -> '.join(course_runs[c].layout.terrains)}", fontsize=10)
+axes[0, 0].legend(loc="upper left")
+axes[-1, 0].set_xlabel("time (s)")
+fig.colorbar(sc, ax=axes[:, 0], label="confidence (winning output share)")
+save_figure(fig, "online_crossing_timeline.png")
+
+# %%
+fig, ax = plt.subplots(figsize=(7, 4))
+for name, ev in evals.items():
+    d = ev.detections.detect_s
+    ax.hist(np.where(np.isinf(d), -1, d), bins=np.arange(-1.5, 20, 0.5), alpha=0.6, label=name)
+ax.axvline(4.0, color="k", ls="--", lw=1, label="target 4 s")
+ax.set_xlabel("time to detect after the boundary (s); -1 = never")
+ax.set_ylabel("boundaries")
+ax.set_title("Time to detect a new terrain")
+ax.legend()
+save_figure(fig, "online_detection_times.png")
+
+# %% [markdown]
+# ## A crossing in rerun
+# One course: the robot, the patches in their terrain colours, the prediction with its
+# confidence beside the true terrain on the same timeline. Open it with
+# `rerun recordings/online_crossing.rrd`.
+
+# %%
+from thesislib.sim.course import simulate_course  # noqa: E402
+from thesislib.viz.recording import RECORDINGS_DIR, record_crossing  # noqa: E402
+
+layout = online.course_layouts(1, budget.course_patches)[0]
+crossing = simulate_course(layout, online.COURSE_SEED, REALISTIC_OPTIONS)
+path = record_crossing(crossing, pruned, RECORDINGS_DIR / "online_crossing.rrd")
+print(f"{path}: {path.stat().st_size / 1e6:.1f} MB")

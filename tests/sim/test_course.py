@@ -1,0 +1,94 @@
+"""Terrain-patch courses: layout checks, determinism, sensors on patches, the truth signal."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from thesislib.sim import REALISTIC_OPTIONS, RunOptions
+from thesislib.sim.course import (
+    CourseLayout,
+    Patch,
+    course_model,
+    simulate_course,
+    strip_course,
+)
+from thesislib.terrains import TERRAIN_NAMES
+
+
+def _two_strips(duration=8.0):
+    return CourseLayout(
+        (Patch("concrete", 0.0, 0.6, -1.0, 1.0), Patch("foam", 0.6, 3.4, -1.0, 1.0)),
+        start=(0.45, 0.0),
+        heading=0.0,
+        duration=duration,
+    )
+
+
+def test_bad_layouts_are_refused_before_any_run():
+    with pytest.raises(ValueError, match="unknown terrain"):
+        Patch("lava", 0, 1, 0, 1)
+    with pytest.raises(ValueError, match="overlap"):
+        CourseLayout(
+            (Patch("concrete", 0, 1, -1, 1), Patch("ice", 0.5, 2, -1, 1)), (0.5, 0), 0.0, 1.0
+        )
+    with pytest.raises(ValueError, match="start footprint"):
+        CourseLayout((Patch("concrete", 0, 2, -1, 1),), (0.1, 0.0), 0.0, 1.0)
+    with pytest.raises(ValueError, match="off the ground"):
+        CourseLayout((Patch("concrete", 0, 1, -1, 1),), (0.5, 0.0), 0.0, 30.0)
+    with pytest.raises(ValueError, match="multiple of 0.1"):
+        CourseLayout((Patch("concrete", 0, 2, -1, 1),), (0.5, 0.0), 0.0, 1.05)
+    with pytest.raises(ValueError, match="x0 < x1"):
+        Patch("ice", 1.0, 0.5, 0, 1)
+    with pytest.raises(ValueError, match="at least one Patch"):
+        CourseLayout((), (0, 0), 0.0, 1.0)
+
+
+def test_strip_course_is_seeded_and_valid():
+    a, b, c = strip_course(3), strip_course(3), strip_course(4)
+    assert a == b and a != c
+    assert len(a.patches) == 4
+    assert all(p.terrain in TERRAIN_NAMES for p in a.patches)
+    assert all(x.terrain != y.terrain for x, y in zip(a.patches, a.patches[1:], strict=False))
+    assert a.terrain_at([a.start])[0] == TERRAIN_NAMES.index(a.patches[0].terrain)
+    assert a.terrain_at([[-5.0, 0.0]])[0] == -1
+
+
+def test_course_model_has_one_geom_per_patch_and_steps_without_warnings():
+    layout = strip_course(1, n_patches=3)
+    model = course_model(layout)
+    names = [model.geom(i).name for i in range(model.ngeom)]
+    assert sum(n.startswith("patch") for n in names) == 3
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, 0)
+    data.qpos[0:3] = (*layout.start, 0.2)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        data.ctrl[:] = data.ctrl + rng.normal(0, 0.02, model.nu)
+        mujoco.mj_step(model, data)
+    assert all(w.number == 0 for w in data.warning), [w.number for w in data.warning]
+
+
+def test_simulate_course_is_deterministic_and_sensors_see_every_patch():
+    layout = _two_strips()
+    a = simulate_course(layout, 5, REALISTIC_OPTIONS)
+    b = simulate_course(layout, 5, REALISTIC_OPTIONS)
+    c = simulate_course(layout, 6, REALISTIC_OPTIONS)
+    assert a.values.tobytes() == b.values.tobytes() and a.truth.tobytes() == b.truth.tobytes()
+    assert a.values.tobytes() != c.values.tobytes()
+    assert a.values.shape == (80, 24) and a.reason == 0
+    # foot contacts read the penetration into whichever patch a foot stands on
+    assert (a.values[20:, 18:] > 0).mean() > 0.3
+    assert np.isfinite(a.values).all()
+    assert a.phase.shape == (80,)
+
+
+def test_truth_changes_once_at_the_boundary():
+    layout = _two_strips(duration=30.0)
+    run = simulate_course(layout, 0, RunOptions())
+    assert run.reason == 0
+    assert len(run.boundaries) == 1
+    b = run.boundaries[0]
+    assert run.truth[b - 1] == TERRAIN_NAMES.index("concrete")
+    assert run.truth[b] == TERRAIN_NAMES.index("foam")
+    # the trunk is near x = 0.6 m when the truth changes
+    assert abs(run.extras["trunk_pos"][b, 0] - 0.6) < 0.1

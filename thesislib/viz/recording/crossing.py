@@ -1,0 +1,174 @@
+"""Rerun recording of a walk across terrain patches with the online classifier: :func:`record_crossing`.
+
+The patches (static meshes, each in its terrain's colour, named by terrain), the robot (solid
+shapes, a camera following the trunk) after every physics step, and on the same ``sim_time``
+timeline the true terrain under the trunk, the predicted terrain and the prediction's
+confidence, plus a text log line at every boundary and every change of the prediction.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .gait import _hfield_mesh, _log_geoms, _quat_rotate, _terrain_colour, _wxyz_to_xyzw
+from .rrd import blueprint, check_rrd_path, follow_view_3d, recording, send_series, series_view
+
+__all__ = ["record_crossing"]
+
+
+def record_crossing(run, classifier, path: str | Path, recording_id: str | None = None):
+    """Record a :class:`~thesislib.sim.course.CourseRun` and a classifier's predictions.
+
+    Parameters
+    ----------
+    run : CourseRun
+        A walk simulated with ``keep_trajectory=True``
+        (:func:`thesislib.sim.course.simulate_course`).
+    classifier : OnlineClassifier
+        Predicts at every tick from the most recent window
+        (:class:`thesislib.experiments.online.OnlineClassifier`).
+    path : path
+        The ``.rrd`` file (written atomically).
+
+    Logged: ``world/patches/<i>_<terrain>`` (static meshes), ``world/robot/...`` (bodies per
+    physics step), ``terrain/true`` and ``terrain/predicted`` (terrain index, 10 Hz, names in
+    ``terrain/legend``), ``terrain/confidence`` (0-1), ``terrain/log`` (text per event).
+
+    Returns
+    -------
+    Path
+    """
+    import mujoco
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+    from ...terrains import TERRAIN_NAMES
+
+    path = check_rrd_path(path)
+    if run.qpos is None or run.model is None:
+        raise ValueError("the course run has no trajectory: simulate it with keep_trajectory=True")
+    probs = classifier.predict_run(run)
+    ok = np.isfinite(probs).all(axis=1)
+    pred = np.where(ok, np.nan_to_num(probs).argmax(axis=1), -1)
+    conf = np.where(ok, np.nan_to_num(probs).max(axis=1), np.nan)
+    model = run.model
+    layout = run.layout
+    with recording("thesislib_crossing", path, recording_id or f"crossing-{run.seed}") as rec:
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for i, patch in enumerate(layout.patches):
+            gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"patch{i}_{patch.terrain}")
+            verts, tris, colours = _hfield_mesh(model, gid, _terrain_colour(patch.terrain))
+            rec.log(
+                f"world/patches/{i}_{patch.terrain}",
+                rr.Mesh3D(vertex_positions=verts, triangle_indices=tris, vertex_colors=colours),
+                static=True,
+            )
+            centre = [(patch.x0 + patch.x1) / 2, patch.y1 - 0.1, 0.05]
+            rec.log(
+                f"world/patches/{i}_{patch.terrain}/label",
+                rr.Points3D([centre], labels=[patch.terrain], radii=0.005),
+                static=True,
+            )
+        legend = "\n".join(f"{k}: {t}" for k, t in enumerate(TERRAIN_NAMES))
+        info = (
+            f"course seed {run.seed}; patches: {' -> '.join(layout.terrains)}\n"
+            f"classifier: {classifier.network.live_structure()} ({classifier.n_synapses} "
+            f"synapses), window {classifier.window} ticks, channels {classifier.channel_set}\n"
+            f"terrain indices:\n{legend}"
+        )
+        rec.log("terrain/legend", rr.TextDocument(info), static=True)
+        body_entity = {
+            b: f"world/robot/{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or b}"
+            for b in range(1, model.nbody)
+        }
+        geoms = _log_geoms(rec, model, body_entity)
+        data = mujoco.MjData(model)
+        n = len(run.qpos)
+        xpos = np.empty((n, model.nbody, 3))
+        xquat = np.empty((n, model.nbody, 4))
+        for k in range(n):
+            data.qpos[:] = run.qpos[k]
+            mujoco.mj_kinematics(model, data)
+            xpos[k], xquat[k] = data.xpos, data.xquat
+        trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+        fwd = _quat_rotate(xquat[0, trunk], [1.0, 0.0, 0.0])
+        fwd = np.array([fwd[0], fwd[1], 0.0]) / max(float(np.hypot(fwd[0], fwd[1])), 1e-9)
+        left = np.array([-fwd[1], fwd[0], 0.0])
+        view = follow_view_3d(
+            geoms[trunk][0],
+            origin="world",
+            name="AMOS II crossing terrain patches (camera follows the trunk)",
+            target=xpos[0, trunk],
+            view_from=-1.0 * fwd + 0.6 * left + np.array([0.0, 0.0, 0.7]),
+        )
+        truth_v = run.truth.astype(float)
+        pred_v = pred.astype(float)
+        pred_v[pred < 0] = np.nan
+        terrain_view = series_view(
+            "terrain",
+            "terrain: true vs predicted",
+            "index, see the legend",
+            values=[truth_v, np.nan_to_num(pred_v, nan=0.0)],
+            contents=["+ /terrain/true", "+ /terrain/predicted"],
+            overrides={
+                "/terrain/true": rr.SeriesLines(names="true", widths=3.0).visualizer(),
+                "/terrain/predicted": rr.SeriesPoints(
+                    names="predicted", markers="circle", marker_sizes=2.0
+                ).visualizer(),
+            },
+        )
+        conf_view = series_view(
+            "terrain/confidence",
+            "confidence",
+            "winning output share, 0-1",
+            values=[np.nan_to_num(conf, nan=0.0)],
+        )
+        rec.send_blueprint(
+            blueprint(
+                rrb.Horizontal(
+                    view,
+                    rrb.Vertical(
+                        terrain_view,
+                        conf_view,
+                        rrb.TextLogView(origin="terrain/log", name="events"),
+                        rrb.TextDocumentView(origin="terrain/legend", name="course"),
+                        row_shares=[3, 2, 2, 2],
+                    ),
+                    column_shares=[3, 2],
+                ),
+                timeline="sim_time",
+            )
+        )
+        t_ns = np.rint(np.arange(1, n + 1) * float(model.opt.timestep) * 1e9).astype(np.int64)
+        sim_time = lambda t: rr.TimeColumn("sim_time", duration=np.asarray(t, "timedelta64[ns]"))  # noqa: E731
+        for b, entity in body_entity.items():
+            rec.send_columns(
+                entity,
+                indexes=[sim_time(t_ns)],
+                columns=rr.Transform3D.columns(
+                    translation=xpos[:, b], quaternion=_wxyz_to_xyzw(xquat[:, b])
+                ),
+            )
+        t_ticks = np.rint(run.time * 1e9).astype(np.int64)
+        send_series(rec, "terrain/true", sim_time, t_ticks, truth_v)
+        has = np.isfinite(pred_v)
+        send_series(rec, "terrain/predicted", sim_time, t_ticks[has], pred_v[has])
+        send_series(rec, "terrain/confidence", sim_time, t_ticks[has], conf[has])
+        for k in range(len(run.truth)):
+            events = []
+            if k and run.truth[k] != run.truth[k - 1] and run.truth[k] >= 0:
+                events.append(
+                    (f"boundary: {TERRAIN_NAMES[run.truth[k - 1]]} -> "
+                     f"{TERRAIN_NAMES[run.truth[k]]}", "WARN")
+                )  # fmt: skip
+            if pred[k] >= 0 and (k == 0 or pred[k] != pred[k - 1]):
+                right = "right" if pred[k] == run.truth[k] else "wrong"
+                events.append(
+                    (f"prediction: {TERRAIN_NAMES[pred[k]]} ({conf[k]:.2f}, {right})", "INFO")
+                )
+            for text, level in events:
+                rec.set_time("sim_time", duration=np.timedelta64(int(t_ticks[k]), "ns"))
+                rec.log("terrain/log", rr.TextLog(text, level=level))
+    return path
