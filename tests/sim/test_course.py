@@ -17,7 +17,7 @@ from thesislib.terrains import TERRAIN_NAMES
 
 def _two_strips(duration=8.0):
     return CourseLayout(
-        (Patch("concrete", 0.0, 0.6, -1.0, 1.0), Patch("foam", 0.6, 3.4, -1.0, 1.0)),
+        (Patch("concrete", 0.0, 0.6, -1.0, 1.0), Patch("foam", 0.6, 4.0, -1.0, 1.0)),
         start=(0.45, 0.0),
         heading=0.0,
         duration=duration,
@@ -83,7 +83,7 @@ def test_simulate_course_is_deterministic_and_sensors_see_every_patch():
 
 
 def test_truth_changes_once_at_the_boundary():
-    layout = _two_strips(duration=30.0)
+    layout = _two_strips(duration=20.0)
     run = simulate_course(layout, 0, RunOptions())
     assert run.reason == 0
     assert len(run.boundaries) == 1
@@ -92,3 +92,41 @@ def test_truth_changes_once_at_the_boundary():
     assert run.truth[b] == TERRAIN_NAMES.index("foam")
     # the trunk is near x = 0.6 m when the truth changes
     assert abs(run.extras["trunk_pos"][b, 0] - 0.6) < 0.1
+
+
+class _Fixed:
+    def __init__(self, gaits, pick=0):
+        self.gaits, self.initial, self.pick = gaits, 0, pick
+
+    def reset(self):
+        pass
+
+    def choose(self, tick, values, extras, phase):
+        return self.pick
+
+
+def test_closed_loop_with_a_constant_gait_equals_the_open_loop_walk():
+    layout = _two_strips(duration=4.0)
+    for gait in ("tripod", "tetrapod"):
+        a = simulate_course(layout, 9, REALISTIC_OPTIONS, gait=gait)
+        b = simulate_course(layout, 9, REALISTIC_OPTIONS, controller=_Fixed((gait,)))
+        assert a.values.tobytes() == b.values.tobytes()
+        assert a.energy.tobytes() == b.energy.tobytes()
+        assert a.qpos.tobytes() == b.qpos.tobytes()
+    default = simulate_course(layout, 9, REALISTIC_OPTIONS)
+    assert (
+        default.values.tobytes()
+        == simulate_course(layout, 9, REALISTIC_OPTIONS, gait="tripod").values.tobytes()
+    )
+    assert (a.energy >= 0).all() and np.isfinite(a.cost_of_transport())
+
+
+def test_controller_switches_are_recorded_and_bad_choices_refused():
+    layout = _two_strips(duration=3.0)
+    run = simulate_course(layout, 1, REALISTIC_OPTIONS, controller=_Fixed(("tripod", "wave"), 1))
+    assert run.gait_index[0] == 0 and (run.gait_index[1:] == 1).all()
+    assert run.gaits == ("tripod", "wave")
+    with pytest.raises(ValueError, match="chose gait 5"):
+        simulate_course(layout, 1, REALISTIC_OPTIONS, controller=_Fixed(("tripod",), 5))
+    with pytest.raises(ValueError, match="not both"):
+        simulate_course(layout, 1, gait="wave", controller=_Fixed(("tripod",)))

@@ -451,3 +451,46 @@ def test_legend_room_keeps_the_corner_free():
     lo, hi = legend_room(data, 2, "RightBottom")
     assert 0.2 >= lo + 0.06 * 2 * (hi - lo) and hi > 0.9
     assert legend_room([np.array([np.nan, 3.0, 3.0])], 1)[0] < 3.0  # flat and NaN-safe
+
+
+def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
+    from thesislib.experiments.online import OnlineClassifier
+    from thesislib.nn import FeedForwardNetwork
+    from thesislib.sim import REALISTIC_OPTIONS
+    from thesislib.sim.course import CourseLayout, Patch, simulate_course
+    from thesislib.terrains import TERRAIN_NAMES
+    from thesislib.viz.recording import read_blueprint, record_crossing
+
+    layout = CourseLayout(
+        (Patch("ice", 0.0, 0.55, -1.0, 1.0), Patch("rock", 0.55, 1.6, -1.0, 1.0)),
+        start=(0.45, 0.0),
+        heading=0.0,
+        duration=6.0,
+    )
+    run = simulate_course(layout, 2, REALISTIC_OPTIONS)
+    net = FeedForwardNetwork([240, 4, 14], seed=0)
+    clf = OnlineClassifier(net, np.zeros(240), np.ones(240), window=20)
+    path = record_crossing(run, clf, tmp_path / "crossing.rrd")
+    rec, bp = read_rrd(path), read_blueprint(path)
+    assert {"/world/patches/0_ice", "/world/patches/1_rock"} <= set(rec)
+    np.testing.assert_array_equal(_scalar(rec["/terrain/true"]), run.truth)
+    pred = _scalar(rec["/terrain/predicted"])
+    expect = clf.predict_run(run)[19:].argmax(axis=1)
+    np.testing.assert_array_equal(pred, expect)  # no prediction before the first full window
+    conf = _scalar(rec["/terrain/confidence"])
+    assert ((conf > 0) & (conf <= 1)).all()
+    assert len(rec["/terrain/log"]) >= 1
+    legend = str(logged(rec["/terrain/legend"], "TextDocument:text", row=0))
+    assert all(t in legend for t in TERRAIN_NAMES)
+    views = _views(bp)
+    (view3d,) = [v for v in views.values() if v["class"] == "3D"]
+    assert _first(view3d["EyeControls3D"], "EyeControls3D:tracking_entity")[0] == (
+        "world/robot/trunk/trunk"
+    )
+    names = [v["name"] for v in views.values()]
+    assert any("terrain" in n and "(" in n for n in names) and any("confidence" in n for n in names)
+    _assert_shared_panels(bp, "sim_time")
+    with pytest.raises(ValueError, match="keep_trajectory"):
+        record_crossing(
+            simulate_course(layout, 2, REALISTIC_OPTIONS, keep_trajectory=False), clf, path
+        )

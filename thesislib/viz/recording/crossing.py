@@ -18,7 +18,9 @@ from .rrd import blueprint, check_rrd_path, follow_view_3d, recording, send_seri
 __all__ = ["record_crossing"]
 
 
-def record_crossing(run, classifier, path: str | Path, recording_id: str | None = None):
+def record_crossing(
+    run, classifier, path: str | Path, recording_id: str | None = None, *, probs=None
+):
     """Record a :class:`~thesislib.sim.course.CourseRun` and a classifier's predictions.
 
     Parameters
@@ -31,10 +33,15 @@ def record_crossing(run, classifier, path: str | Path, recording_id: str | None 
         (:class:`thesislib.experiments.online.OnlineClassifier`).
     path : path
         The ``.rrd`` file (written atomically).
+    probs : ndarray, shape (n_ticks, n_classes), optional
+        The predictions to show instead of ``classifier``'s (e.g. a switching controller's,
+        whose classifier changes with its gait); NaN rows for ticks without one.
 
     Logged: ``world/patches/<i>_<terrain>`` (static meshes), ``world/robot/...`` (bodies per
     physics step), ``terrain/true`` and ``terrain/predicted`` (terrain index, 10 Hz, names in
-    ``terrain/legend``), ``terrain/confidence`` (0-1), ``terrain/log`` (text per event).
+    ``terrain/legend``), ``terrain/confidence`` (0-1), ``terrain/log`` (text per event:
+    boundaries, changes of the prediction, gait switches) and, when the walk switched gaits,
+    ``gait/index`` (index into ``run.gaits``, named in the legend).
 
     Returns
     -------
@@ -49,7 +56,9 @@ def record_crossing(run, classifier, path: str | Path, recording_id: str | None 
     path = check_rrd_path(path)
     if run.qpos is None or run.model is None:
         raise ValueError("the course run has no trajectory: simulate it with keep_trajectory=True")
-    probs = classifier.predict_run(run)
+    probs = classifier.predict_run(run) if probs is None else np.asarray(probs, dtype=float)
+    if probs.shape != (len(run.truth), len(TERRAIN_NAMES)):
+        raise ValueError(f"probs must have shape ({len(run.truth)}, 14), got {probs.shape}")
     ok = np.isfinite(probs).all(axis=1)
     pred = np.where(ok, np.nan_to_num(probs).argmax(axis=1), -1)
     conf = np.where(ok, np.nan_to_num(probs).max(axis=1), np.nan)
@@ -72,11 +81,18 @@ def record_crossing(run, classifier, path: str | Path, recording_id: str | None 
                 static=True,
             )
         legend = "\n".join(f"{k}: {t}" for k, t in enumerate(TERRAIN_NAMES))
-        info = (
-            f"course seed {run.seed}; patches: {' -> '.join(layout.terrains)}\n"
+        gi = run.gait_index if run.gait_index is not None else np.zeros(len(run.truth), int)
+        switched = len(run.gaits) > 1
+        about = (
             f"classifier: {classifier.network.live_structure()} ({classifier.n_synapses} "
             f"synapses), window {classifier.window} ticks, channels {classifier.channel_set}\n"
-            f"terrain indices:\n{legend}"
+            if classifier is not None
+            else "predictions: given (one classifier per gait)\n"
+        )
+        gait_legend = "\n".join(f"gait {k}: {g}" for k, g in enumerate(run.gaits))
+        info = (
+            f"course seed {run.seed}; patches: {' -> '.join(layout.terrains)}\n{about}"
+            f"{gait_legend}\nterrain indices:\n{legend}"
         )
         rec.log("terrain/legend", rr.TextDocument(info), static=True)
         body_entity = {
@@ -125,6 +141,13 @@ def record_crossing(run, classifier, path: str | Path, recording_id: str | None 
             "winning output share, 0-1",
             values=[np.nan_to_num(conf, nan=0.0)],
         )
+        gait_views = []
+        if switched:
+            gait_views = [
+                series_view(
+                    "gait", "gait", "index into the course's gaits", values=[gi.astype(float)]
+                )
+            ]
         rec.send_blueprint(
             blueprint(
                 rrb.Horizontal(
@@ -132,9 +155,10 @@ def record_crossing(run, classifier, path: str | Path, recording_id: str | None 
                     rrb.Vertical(
                         terrain_view,
                         conf_view,
+                        *gait_views,
                         rrb.TextLogView(origin="terrain/log", name="events"),
                         rrb.TextDocumentView(origin="terrain/legend", name="course"),
-                        row_shares=[3, 2, 2, 2],
+                        row_shares=[3, 2, *([2] * len(gait_views)), 2, 2],
                     ),
                     column_shares=[3, 2],
                 ),
@@ -156,6 +180,8 @@ def record_crossing(run, classifier, path: str | Path, recording_id: str | None 
         has = np.isfinite(pred_v)
         send_series(rec, "terrain/predicted", sim_time, t_ticks[has], pred_v[has])
         send_series(rec, "terrain/confidence", sim_time, t_ticks[has], conf[has])
+        if switched:
+            send_series(rec, "gait/index", sim_time, t_ticks, gi.astype(float))
         for k in range(len(run.truth)):
             events = []
             if k and run.truth[k] != run.truth[k - 1] and run.truth[k] >= 0:
@@ -167,6 +193,10 @@ def record_crossing(run, classifier, path: str | Path, recording_id: str | None 
                 right = "right" if pred[k] == run.truth[k] else "wrong"
                 events.append(
                     (f"prediction: {TERRAIN_NAMES[pred[k]]} ({conf[k]:.2f}, {right})", "INFO")
+                )
+            if k and gi[k] != gi[k - 1]:
+                events.append(
+                    (f"gait switch: {run.gaits[gi[k - 1]]} -> {run.gaits[gi[k]]}", "WARN")
                 )
             for text, level in events:
                 rec.set_time("sim_time", duration=np.timedelta64(int(t_ticks[k]), "ns"))
