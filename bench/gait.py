@@ -8,7 +8,8 @@ the same ground, noise and start for the three controllers:
 - ``switching``: the online classifier of the gait being walked detects the terrain; after 5
   equal predictions in a row the controller switches to that terrain's best gait;
 - ``oracle``: the best gait of the true terrain under the trunk, at once;
-- ``fixed``: the default tripod (Table 4.2) throughout.
+- ``fixed``: the default tripod (Table 4.2) throughout;
+- ``fixed_best`` (printed beside, not a target): the one gait cheapest over all terrains.
 
 Targets: the switching controller's mean cost of transport within 5 % of the oracle's and below
 the fixed gait's. Prints per-controller means +- std and, as its last line,
@@ -39,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("THESIS_BENCH_SEED must be >= 0 and --courses >= 1")
     t0 = time.perf_counter()
     budget = gc.gait_budget(args.scale)
-    best = gc.best_gaits(gc.gait_costs(budget, progress=True))
+    best = gc.best_gaits(gc.gait_costs(budget, progress=True))  # cached by notebook 12
     table = best.best_gait.to_dict()
     classifiers = {}
     for g in [gc.DEFAULT_GAIT] + sorted(set(table.values()) - {gc.DEFAULT_GAIT}):
@@ -50,9 +51,12 @@ def main(argv: list[str] | None = None) -> int:
         + f"; {time.perf_counter() - t0:.0f} s"
     )
     t1 = time.perf_counter()
+    costs = gc.gait_costs(budget)
+    overall = gc.overall_best_gait(costs)
     res, _ = gc.compare_controllers(
-        table, classifiers, args.courses, PATCHES, seed=gc.GAIT_COURSE_SEED + 1000 * (seed + 1)
-    )
+        table, classifiers, args.courses, PATCHES,
+        seed=gc.GAIT_COURSE_SEED + 1000 * (seed + 1), fixed_best=overall,
+    )  # fmt: skip
     agg = res.groupby("controller").cot.agg(["mean", "std"])
     per = res.pivot_table(index="course", columns="controller", values="cot")
     ratio = per["switching"] / per["oracle"] - 1
@@ -61,8 +65,9 @@ def main(argv: list[str] | None = None) -> int:
         f"falls {res.groupby('controller').fell.sum().to_dict()}, mean switches "
         f"{res[res.controller == 'switching'].switches.mean():.1f}"
     )
-    for name in ("switching", "oracle", "fixed"):
-        print(f"  {name}: CoT {agg.loc[name, 'mean']:.3f} +- {agg.loc[name, 'std']:.3f}")
+    for name in ("switching", "oracle", "fixed", "fixed_best"):
+        label = f"{name} ({overall})" if name == "fixed_best" else name
+        print(f"  {label}: CoT {agg.loc[name, 'mean']:.3f} +- {agg.loc[name, 'std']:.3f}")
     print(f"  switching vs oracle per course: {ratio.mean():+.3f} +- {ratio.std():.3f}")
     sw, orc, fx = (agg.loc[k, "mean"] for k in ("switching", "oracle", "fixed"))
     missed = []

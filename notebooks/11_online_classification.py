@@ -79,12 +79,8 @@ transfer.round(3)
 # never straddle two splits.
 
 # %%
-compare = online.cached_study(
-    "classifiers",
-    study_key,
-    lambda: online.compare_classifiers(
-        runs, budget, [{"kind": "raw"}, {"kind": "phase"}], progress=True
-    ),
+compare = online.compare_classifiers(
+    runs, budget, [{"kind": "raw"}, {"kind": "phase"}], progress=True, cache=study_key
 )
 summary = compare.groupby(["kind", "classifier"]).accuracy.agg(["mean", "std", "count"]).round(3)
 table = summary.reset_index().rename(columns={"kind": "features"})
@@ -130,20 +126,13 @@ save_figure(fig, "online_classifiers.png")
 
 # %%
 print("extra-channel noise scale (units per unit of range):", EXTRA_NOISE_SCALE)
-sensors = online.cached_study(
-    "channels",
-    study_key,
-    lambda: online.compare_classifiers(
-        runs, budget, [{"channel_set": c} for c in CHANNEL_SETS], classifiers=("kitt",)
-    ),
+sensors = online.compare_classifiers(
+    runs, budget, [{"channel_set": c} for c in CHANNEL_SETS], classifiers=("kitt",), cache=study_key
 )
-windows = online.cached_study(
-    "window_length",
-    study_key,
-    lambda: online.compare_classifiers(
-        runs, budget, [{"window": w} for w in budget.window_lengths], classifiers=("kitt",)
-    ),
-)
+windows = online.compare_classifiers(
+    runs, budget, [{"window": w} for w in budget.window_lengths], classifiers=("kitt",),
+    cache=study_key,
+)  # fmt: skip
 sens_table = sensors.groupby("channel_set").accuracy.agg(["mean", "std"]).round(3)
 win_table = windows.groupby("window").accuracy.agg(["mean", "std"]).round(3)
 save_table(sens_table, "online_channels")

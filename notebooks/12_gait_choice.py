@@ -97,16 +97,20 @@ clf_table
 # default tripod; the switching controller (the classifier of the gait it walks predicts the
 # terrain at every tick; after the same terrain 5 ticks in a row it switches to that terrain's
 # best gait, and the new gait's classifier starts with an empty window); the oracle (the best
-# gait of the true terrain under the trunk, switched at once).
+# gait of the true terrain under the trunk, switched at once); and the one gait cheapest over
+# all terrains, walked throughout (what a robot that cannot tell terrains apart could do).
 
 # %%
+overall = gc.overall_best_gait(costs)
+print(f"the one gait cheapest over all terrains: {overall}")
 results, switching_runs = gc.compare_controllers(
-    table, classifiers, budget.courses, budget.course_patches, progress=True
+    table, classifiers, budget.courses, budget.course_patches, progress=True, fixed_best=overall
 )
 per = results.pivot_table(index="course", columns="controller", values="cot")
 agg = results.groupby("controller").agg(
     cot_mean=("cot", "mean"),
     cot_std=("cot", "std"),
+    cot_median=("cot", "median"),
     distance_mean=("distance", "mean"),
     energy_mean=("energy", "mean"),
     falls=("fell", "sum"),
@@ -116,12 +120,19 @@ agg["vs_oracle"] = agg.cot_mean / agg.loc["oracle", "cot_mean"] - 1
 agg["vs_fixed"] = agg.cot_mean / agg.loc["fixed", "cot_mean"] - 1
 ratio = per["switching"] / per["oracle"] - 1
 print(f"switching vs oracle per course: {ratio.mean():+.3f} +- {ratio.std():.3f}")
+fell = results.groupby("course").fell.any()
+clean = results[~results.course.map(fell)]
+agg["cot_mean_no_fall_courses"] = clean.groupby("controller").cot.mean()
+# the ratio of sums: all courses' energy over all courses' m g d (robust to one walk that stalls)
+mgd = results.assign(mgd=results.energy / results.cot).groupby("controller").mgd.sum()
+agg["cot_pooled"] = results.groupby("controller").energy.sum() / mgd
+print(f"{int(fell.sum())} of {len(fell)} courses had a fall in some controller's walk")
 save_table(agg, "gait_switching")
 agg
 
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(12, 4))
-order = ["fixed", "switching", "oracle"]
+order = ["fixed", "fixed_best", "switching", "oracle"]
 axes[0].bar(order, agg.loc[order, "cot_mean"], yerr=agg.loc[order, "cot_std"], capsize=4)
 axes[0].set_ylabel("cost of transport (mean over courses)")
 axes[0].set_title(f"{len(per)} courses of {budget.course_patches} patches")

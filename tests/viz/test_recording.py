@@ -462,7 +462,7 @@ def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
     from thesislib.viz.recording import read_blueprint, record_crossing
 
     layout = CourseLayout(
-        (Patch("ice", 0.0, 0.55, -1.0, 1.0), Patch("rock", 0.55, 1.6, -1.0, 1.0)),
+        (Patch("ice", 0.0, 0.55, -1.0, 1.0), Patch("rock", 0.55, 2.0, -1.0, 1.0)),
         start=(0.45, 0.0),
         heading=0.0,
         duration=6.0,

@@ -42,6 +42,7 @@ __all__ = [
     "SwitchingController",
     "OracleController",
     "compare_controllers",
+    "overall_best_gait",
 ]
 
 _VERSION = 1
@@ -81,7 +82,7 @@ class GaitBudget:
 
 
 GAIT_BUDGETS: dict[str, GaitBudget] = {
-    "quick": GaitBudget("quick", 1, 8.0, 10, 8.0, 2, 2),
+    "quick": GaitBudget("quick", 1, 6.0, 8, 7.0, 2, 2),
     "full": GaitBudget("full", 4, 20.0, 40, 14.0, 12, 4),
 }
 
@@ -372,6 +373,14 @@ class OracleController(GaitController):
         return self.table.get(t, 0)
 
 
+def overall_best_gait(costs: pd.DataFrame) -> str:
+    """The one gait of lowest mean cost of transport over all terrains (gaits that ever fell
+    excluded): the best a robot that cannot tell terrains apart could do."""
+    fell = costs.groupby("gait").fell.any()
+    ok = costs[~costs.gait.map(fell)]
+    return str(ok.groupby("gait").cot.mean().idxmin())
+
+
 def compare_controllers(
     table: dict,
     classifiers: dict,
@@ -380,12 +389,15 @@ def compare_controllers(
     seed: int = GAIT_COURSE_SEED,
     options: RunOptions = REALISTIC_OPTIONS,
     progress: bool = False,
+    fixed_best: str | None = None,
 ) -> tuple[pd.DataFrame, list]:
     """Switching, oracle and fixed default gait on ``n_courses`` seeded courses.
 
     Every controller walks the same course with the same seed (same ground, noise draws and
-    start). Returns one row per (course, controller): ``course, controller, cot, distance``
-    (m), ``energy`` (J), ``fell``, ``switches``; and the switching walks (for figures).
+    start). With ``fixed_best`` (e.g. :func:`overall_best_gait`) a fourth controller walks that
+    gait throughout (``"fixed_best"``). Returns one row per (course, controller): ``course,
+    controller, cot, distance`` (m), ``energy`` (J), ``fell``, ``switches``; and the switching
+    walks (for figures).
     """
     rows, switching_runs = [], []
     it = range(int(n_courses))
@@ -398,15 +410,25 @@ def compare_controllers(
         s = seed + c
         runs = {
             "switching": simulate_course(
-                layout, s, options, controller=SwitchingController(table, classifiers),
+                layout,
+                s,
+                options,
+                controller=SwitchingController(table, classifiers),
                 keep_trajectory=False,
             ),
             "oracle": simulate_course(
-                layout, s, options, controller=OracleController(table, layout),
+                layout,
+                s,
+                options,
+                controller=OracleController(table, layout),
                 keep_trajectory=False,
             ),
             "fixed": simulate_course(layout, s, options, gait=DEFAULT_GAIT, keep_trajectory=False),
-        }  # fmt: skip
+        }
+        if fixed_best is not None:
+            runs["fixed_best"] = simulate_course(
+                layout, s, options, gait=fixed_best, keep_trajectory=False
+            )  # fmt: skip
         switching_runs.append(runs["switching"])
         for name, run in runs.items():
             p = run.extras["trunk_pos"][:, :2].astype(float)

@@ -428,53 +428,74 @@ def compare_classifiers(
     classifiers=("kitt", "mlp", "random_forest", "knn"),
     observations: int | None = None,
     progress: bool = False,
+    cache: dict | None = None,
 ) -> pd.DataFrame:
     """Test accuracy of every classifier on every setting, on identical run splits.
 
     ``settings``: dicts with ``kind`` ("phase"/"raw"), ``window`` and ``channel_set``. Returns
     one row per (setting, classifier, observation): ``kind, window, channel_set, classifier,
-    observation, accuracy``.
+    observation, accuracy``. With ``cache`` (a dict naming what the runs and budget are, e.g.
+    ``{"runs": runs.config, "budget": asdict(budget)}``) every (setting, observation) is stored
+    in the store as soon as it is done: an interrupted study resumes where it stopped.
     """
     n_obs = budget.observations if observations is None else int(observations)
     for s in settings:
         if s.get("channel_set", "thesis") not in CHANNEL_SETS:
             raise ValueError(f"unknown channel set in {s}")
-    counts = {"epochs": budget.epochs, "patience": budget.patience}
-    rows = []
     jobs = [(s, o) for s in settings for o in range(n_obs)]
     if progress:
         from tqdm.auto import tqdm
 
         jobs = tqdm(jobs, desc="online comparison", unit="split")
+    frames = []
     for s, obs in jobs:
-        kind, window, cs = (
-            s.get("kind", "phase"),
-            int(s.get("window", 40)),
-            s.get("channel_set", "thesis"),
-        )
-        tr, va, te = run_split(runs, obs)
-        Xtr, ytr, _ = window_data(runs, window, kind, cs, tr)
-        Xva, yva, _ = window_data(runs, window, kind, cs, va)
-        Xte, yte, _ = window_data(runs, window, kind, cs, te)
-        Xtr, Xva, Xte = preprocess("standardise", Xtr, Xva, Xte)
-        for name in classifiers:
-            params = {}
-            if name == "kitt":
-                params = dict(epochs=counts["epochs"], patience=counts["patience"])
-            elif name == "mlp":
-                params = dict(epochs=budget.mlp_epochs)
-            elif name == "random_forest":
-                params = dict(n_estimators=budget.forest_trees)
-            clf = make_classifier(name, obs, **params)
-            if name == "kitt":
-                clf.fit(Xtr, ytr, Xva, yva)
-            else:
-                clf.fit(Xtr, ytr)
-            acc = float((clf.predict(Xte) == yte).mean())
-            rows.append(
-                {"kind": kind, "window": window, "channel_set": cs, "classifier": name,
-                 "observation": obs, "accuracy": acc}
-            )  # fmt: skip
+        setting = {
+            "kind": s.get("kind", "phase"),
+            "window": int(s.get("window", 40)),
+            "channel_set": s.get("channel_set", "thesis"),
+        }
+        job = lambda s=setting, o=obs: _compare_job(runs, budget, s, o, tuple(classifiers))  # noqa: E731
+        if cache is None:
+            frames.append(job())
+        else:
+            frames.append(
+                cached_study(
+                    "compare_job",
+                    {
+                        **cache,
+                        "setting": setting,
+                        "observation": obs,
+                        "classifiers": list(classifiers),
+                    },
+                    job,
+                )
+            )
+    return pd.concat(frames, ignore_index=True)
+
+
+def _compare_job(runs, budget, setting, obs, classifiers) -> pd.DataFrame:
+    kind, window, cs = setting["kind"], setting["window"], setting["channel_set"]
+    tr, va, te = run_split(runs, obs)
+    Xtr, ytr, _ = window_data(runs, window, kind, cs, tr)
+    Xva, yva, _ = window_data(runs, window, kind, cs, va)
+    Xte, yte, _ = window_data(runs, window, kind, cs, te)
+    Xtr, Xva, Xte = preprocess("standardise", Xtr, Xva, Xte)
+    rows = []
+    for name in classifiers:
+        params = {}
+        if name == "kitt":
+            params = dict(epochs=budget.epochs, patience=budget.patience)
+        elif name == "mlp":
+            params = dict(epochs=budget.mlp_epochs)
+        elif name == "random_forest":
+            params = dict(n_estimators=budget.forest_trees)
+        clf = make_classifier(name, obs, **params)
+        if name == "kitt":
+            clf.fit(Xtr, ytr, Xva, yva)
+        else:
+            clf.fit(Xtr, ytr)
+        acc = float((clf.predict(Xte) == yte).mean())
+        rows.append({**setting, "classifier": name, "observation": obs, "accuracy": acc})
     return pd.DataFrame(rows)
 
 

@@ -20,7 +20,6 @@ straight path at :data:`MAX_SPEED` for the duration that leaves the ground.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field, replace
 
 import mujoco
@@ -370,11 +369,6 @@ def _compile(layout: CourseLayout, draw: _CourseDraw) -> mujoco.MjModel:
         adr = model.hfield_adr[hid]
         model.hfield_data[adr : adr + f.size] = f.ravel()
     return model
-
-
-@functools.cache
-def _spec_xml() -> str:
-    return mujoco.MjSpec.from_file(str(AMOS2_SCENE)).to_xml()
 
 
 def _spec_template() -> mujoco.MjSpec:
