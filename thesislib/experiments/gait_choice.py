@@ -25,7 +25,14 @@ from ..robot.gaits import GAITS, get_gait
 from ..sim import REALISTIC_OPTIONS, RunOptions, model_hash
 from ..sim.course import CourseLayout, GaitController, Patch, simulate_course, strip_course
 from ..terrains import TERRAIN_NAMES
-from .online_data import EXTRA_NOISE_SCALE, RealisticRuns, channels
+from .online_data import (
+    EXTRA_NOISE_SCALE,
+    RealisticRuns,
+    channels,
+    noised_extras,
+    runs_entry,
+    runs_from_entry,
+)
 
 __all__ = [
     "GaitBudget",
@@ -245,12 +252,8 @@ def gait_walks(
             if run.reason != 0:
                 continue
             vals.append(run.values)
-            for k, scale in EXTRA_NOISE_SCALE.items():
-                x = run.extras[k].astype(float)
-                if options.sensor_noise > 0:
-                    r = np.random.default_rng([seed, 2, list(EXTRA_NOISE_SCALE).index(k)])
-                    x = x + r.standard_normal(x.shape) * options.sensor_noise * scale
-                ex[k].append(x.astype(np.float32))
+            for k, x in noised_extras(run.extras, seed, options.sensor_noise).items():
+                ex[k].append(x)
             ph.append(run.phase)
             ys.append(TERRAIN_NAMES.index(terrain))
             seeds.append(seed)
@@ -271,25 +274,8 @@ def gait_walks(
         version=_VERSION,
         config=cfg,
         compute=compute,
-        encode=lambda r: store.Entry(
-            arrays={
-                "values": r.values,
-                "phase": r.phase,
-                "y": r.y,
-                "run_seed": r.run_seed,
-                **{f"extra_{k}": v for k, v in r.extras.items()},
-            },
-            meta={},
-        ),
-        decode=lambda e: RealisticRuns(
-            values=e.arrays["values"],
-            extras={k: e.arrays[f"extra_{k}"] for k in EXTRA_NOISE_SCALE},
-            phase=e.arrays["phase"],
-            y=e.arrays["y"],
-            run_seed=e.arrays["run_seed"],
-            options=options,
-            config=cfg,
-        ),
+        encode=runs_entry,
+        decode=lambda e: runs_from_entry(e, options, cfg),
         refresh=refresh,
     )
 

@@ -43,6 +43,9 @@ __all__ = [
     "window_starts",
     "window_data",
     "run_split",
+    "runs_entry",
+    "runs_from_entry",
+    "noised_extras",
 ]
 
 _VERSION = 1
@@ -209,27 +212,51 @@ def realistic_runs(
         compute=lambda: replace(
             _simulate(runs_per_terrain, seed, options, terrains, progress), config=cfg
         ),
-        encode=lambda r: store.Entry(
-            arrays={
-                "values": r.values,
-                "phase": r.phase,
-                "y": r.y,
-                "run_seed": r.run_seed,
-                **{f"extra_{k}": v for k, v in r.extras.items()},
-            },
-            meta={},
-        ),
-        decode=lambda e: RealisticRuns(
-            values=e.arrays["values"],
-            extras={k: e.arrays[f"extra_{k}"] for k in EXTRA_NOISE_SCALE},
-            phase=e.arrays["phase"],
-            y=e.arrays["y"],
-            run_seed=e.arrays["run_seed"],
-            options=options,
-            config=cfg,
-        ),
+        encode=runs_entry,
+        decode=lambda e: runs_from_entry(e, options, cfg),
         refresh=refresh,
     )
+
+
+def runs_entry(runs: RealisticRuns) -> store.Entry:
+    """A :class:`RealisticRuns` as a store entry (arrays only; its config is the entry's key)."""
+    return store.Entry(
+        arrays={
+            "values": runs.values,
+            "phase": runs.phase,
+            "y": runs.y,
+            "run_seed": runs.run_seed,
+            **{f"extra_{k}": v for k, v in runs.extras.items()},
+        },
+        meta={},
+    )
+
+
+def runs_from_entry(entry: store.Entry, options: RunOptions, config: dict) -> RealisticRuns:
+    """The inverse of :func:`runs_entry`."""
+    a = entry.arrays
+    return RealisticRuns(
+        values=a["values"],
+        extras={k: a[f"extra_{k}"] for k in EXTRA_NOISE_SCALE},
+        phase=a["phase"],
+        y=a["y"],
+        run_seed=a["run_seed"],
+        options=options,
+        config=config,
+    )
+
+
+def noised_extras(extras: dict, seed: int, sensor_noise: float) -> dict:
+    """One run's extra channels of :data:`EXTRA_NOISE_SCALE` (arrays (ticks, k)) with sensor
+    noise ``sensor_noise`` x each channel's scale, seeded by ``(seed, 2, channel)``; float32."""
+    out = {}
+    for i, (k, scale) in enumerate(EXTRA_NOISE_SCALE.items()):
+        x = np.asarray(extras[k], dtype=float)
+        if sensor_noise > 0:
+            rng = np.random.default_rng([int(seed), 2, i])
+            x = x + rng.standard_normal(x.shape) * sensor_noise * scale
+        out[k] = x.astype(np.float32)
+    return out
 
 
 def _simulate(n_runs, seed, options, terrains, progress) -> RealisticRuns:
@@ -249,13 +276,12 @@ def _simulate(n_runs, seed, options, terrains, progress) -> RealisticRuns:
                 [cpg_phase(cpg_outputs(r.values.shape[1], options.cpg, d["warmup"])) for d in draws]
             ).reshape(n, -1)
         )
-        for k, scale in EXTRA_NOISE_SCALE.items():
-            x = r.extras[k].astype(float)
-            if options.sensor_noise > 0:
-                for i, s in enumerate(r.run_seed):
-                    rng = np.random.default_rng([int(s), 2, list(EXTRA_NOISE_SCALE).index(k)])
-                    x[i] += rng.standard_normal(x[i].shape) * options.sensor_noise * scale
-            extras[k].append(x.astype(np.float32))
+        noised = [
+            noised_extras({k: r.extras[k][i] for k in EXTRA_NOISE_SCALE}, s, options.sensor_noise)
+            for i, s in enumerate(r.run_seed)
+        ]
+        for k in EXTRA_NOISE_SCALE:
+            extras[k].append(np.stack([d[k] for d in noised]).reshape(r.extras[k].shape))
         ys.append(np.full(n, TERRAIN_NAMES.index(terrain)))
         seeds.append(r.run_seed)
     return RealisticRuns(

@@ -12,7 +12,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .gait import _hfield_mesh, _log_geoms, _quat_rotate, _terrain_colour, _wxyz_to_xyzw
+from .gait import (
+    _body_entities,
+    _body_poses,
+    _hfield_mesh,
+    _log_geoms,
+    _quat_rotate,
+    _send_bodies,
+    _terrain_colour,
+    sim_time,
+)
 from .rrd import blueprint, check_rrd_path, follow_view_3d, recording, send_series, series_view
 
 __all__ = ["record_crossing"]
@@ -95,19 +104,9 @@ def record_crossing(
             f"{gait_legend}\nterrain indices:\n{legend}"
         )
         rec.log("terrain/legend", rr.TextDocument(info), static=True)
-        body_entity = {
-            b: f"world/robot/{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or b}"
-            for b in range(1, model.nbody)
-        }
+        body_entity = _body_entities(model)
         geoms = _log_geoms(rec, model, body_entity)
-        data = mujoco.MjData(model)
-        n = len(run.qpos)
-        xpos = np.empty((n, model.nbody, 3))
-        xquat = np.empty((n, model.nbody, 4))
-        for k in range(n):
-            data.qpos[:] = run.qpos[k]
-            mujoco.mj_kinematics(model, data)
-            xpos[k], xquat[k] = data.xpos, data.xquat
+        xpos, xquat = _body_poses(model, run.qpos)
         trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
         fwd = _quat_rotate(xquat[0, trunk], [1.0, 0.0, 0.0])
         fwd = np.array([fwd[0], fwd[1], 0.0]) / max(float(np.hypot(fwd[0], fwd[1])), 1e-9)
@@ -165,16 +164,9 @@ def record_crossing(
                 timeline="sim_time",
             )
         )
-        t_ns = np.rint(np.arange(1, n + 1) * float(model.opt.timestep) * 1e9).astype(np.int64)
-        sim_time = lambda t: rr.TimeColumn("sim_time", duration=np.asarray(t, "timedelta64[ns]"))  # noqa: E731
-        for b, entity in body_entity.items():
-            rec.send_columns(
-                entity,
-                indexes=[sim_time(t_ns)],
-                columns=rr.Transform3D.columns(
-                    translation=xpos[:, b], quaternion=_wxyz_to_xyzw(xquat[:, b])
-                ),
-            )
+        t_ns = np.rint(np.arange(1, len(run.qpos) + 1) * float(model.opt.timestep) * 1e9)
+        t_ns = t_ns.astype(np.int64)
+        _send_bodies(rec, body_entity, t_ns, xpos, xquat)
         t_ticks = np.rint(run.time * 1e9).astype(np.int64)
         send_series(rec, "terrain/true", sim_time, t_ticks, truth_v)
         has = np.isfinite(pred_v)

@@ -78,6 +78,53 @@ def _hfield_mesh(model, geom: int, colour: np.ndarray):
     return verts, tris.astype(np.uint32), colours
 
 
+def sim_time(t_ns):
+    """A rerun ``sim_time`` column (a duration) of times in integer nanoseconds."""
+    import rerun as rr
+
+    return rr.TimeColumn("sim_time", duration=np.asarray(t_ns, "timedelta64[ns]"))
+
+
+def _body_entities(model) -> dict[int, str]:
+    """Entity path of every robot body: ``world/robot/<body name>``."""
+    import mujoco
+
+    return {
+        b: f"world/robot/{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or b}"
+        for b in range(1, model.nbody)
+    }
+
+
+def _body_poses(model, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World positions (n, nbody, 3) and quaternions (n, nbody, 4, MuJoCo's w x y z) of every
+    body for generalised positions ``qpos`` (n, nq) (forward kinematics)."""
+    import mujoco
+
+    data = mujoco.MjData(model)
+    n = len(qpos)
+    xpos = np.empty((n, model.nbody, 3))
+    xquat = np.empty((n, model.nbody, 4))
+    for k in range(n):
+        data.qpos[:] = qpos[k]
+        mujoco.mj_kinematics(model, data)
+        xpos[k], xquat[k] = data.xpos, data.xquat
+    return xpos, xquat
+
+
+def _send_bodies(rec, body_entity: dict, t_ns: np.ndarray, xpos, xquat) -> None:
+    """Each body's pose at every time of ``t_ns``, one ``send_columns`` per body."""
+    import rerun as rr
+
+    for b, entity in body_entity.items():
+        rec.send_columns(
+            entity,
+            indexes=[sim_time(t_ns)],
+            columns=rr.Transform3D.columns(
+                translation=xpos[:, b], quaternion=_wxyz_to_xyzw(xquat[:, b])
+            ),
+        )
+
+
 def _log_geoms(rec, model, body_entity) -> dict[int, list[str]]:
     """Each robot geom once, static, in its body's frame (visual shapes, filled).
 
@@ -237,21 +284,9 @@ def record_gait(
             rr.Mesh3D(vertex_positions=verts, triangle_indices=tris, vertex_colors=colours),
             static=True,
         )
-        body_entity = {
-            b: f"world/robot/{mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or b}"
-            for b in range(1, model.nbody)
-        }
+        body_entity = _body_entities(model)
         geoms = _log_geoms(rec, model, body_entity)
-
-        # body poses after every physics step, from the stored trajectory (forward kinematics)
-        data = mujoco.MjData(model)
-        n = len(traj.qpos)
-        xpos = np.empty((n, model.nbody, 3))
-        xquat = np.empty((n, model.nbody, 4))
-        for k in range(n):
-            data.qpos[:] = traj.qpos[k]
-            mujoco.mj_kinematics(model, data)
-            xpos[k], xquat[k] = data.xpos, data.xquat
+        xpos, xquat = _body_poses(model, traj.qpos)
         trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
         rec.send_blueprint(
             _gait_blueprint(
@@ -264,15 +299,7 @@ def record_gait(
             )
         )
         t_ns = np.rint(traj.time * 1e9).astype(np.int64)
-        sim_time = lambda t: rr.TimeColumn("sim_time", duration=np.asarray(t, "timedelta64[ns]"))  # noqa: E731
-        for b, entity in body_entity.items():
-            rec.send_columns(
-                entity,
-                indexes=[sim_time(t_ns)],
-                columns=rr.Transform3D.columns(
-                    translation=xpos[:, b], quaternion=_wxyz_to_xyzw(xquat[:, b])
-                ),
-            )
+        _send_bodies(rec, body_entity, t_ns, xpos, xquat)
         t_samples = t_ns[traj.sample_steps]
         for j, name in enumerate(SENSOR_NAMES):
             send_series(rec, _sensor_entity(name), sim_time, t_samples, values[:, j])
