@@ -28,7 +28,7 @@ import time
 
 import numpy as np
 
-from thesislib.experiments import online
+from thesislib.experiments import online, online_eval
 from thesislib.experiments.online_data import online_budget, realistic_runs, window_data
 
 TEST_SEED = 1_000_003  # base seed of the fresh test runs (training uses 0)
@@ -60,10 +60,12 @@ def main(argv: list[str] | None = None) -> int:
     X, y, _ = window_data(fresh, clf.window, "phase", clf.channel_set)
     acc = float((clf.predict_features(X) == y).mean())
     acc_p = float((pruned.predict_features(X) == y).mean())
-    courses = online.simulate_courses(COURSES, PATCHES, seed=online.COURSE_SEED + 1000 * (seed + 1))
-    ev = online.evaluate_courses({"full": clf, "pruned": pruned}, courses)
-    full_t = online.tick_time(clf, courses[0], repeat=5)
-    pr_t = online.tick_time(pruned, courses[0], repeat=5)
+    courses = online_eval.simulate_courses(
+        COURSES, PATCHES, seed=online_eval.COURSE_SEED + 1000 * (seed + 1)
+    )
+    ev = online_eval.evaluate_courses({"full": clf, "pruned": pruned}, courses)
+    full_t = online_eval.tick_time(clf, courses[0], repeat=5)
+    pr_t = online_eval.tick_time(pruned, courses[0], repeat=5)
     print(
         f"fresh data (bench seed {seed}): {len(fresh)} runs, {len(y)} windows, {len(courses)} "
         f"courses, {len(ev['full'].detections)} boundaries, {time.perf_counter() - t1:.0f} s"

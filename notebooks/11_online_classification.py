@@ -34,7 +34,7 @@ import numpy as np
 import pandas as pd
 
 from thesislib.config import get_scale
-from thesislib.experiments import online
+from thesislib.experiments import online, online_eval, online_studies
 from thesislib.experiments.online_data import (
     CHANNEL_SETS,
     EXTRA_NOISE_SCALE,
@@ -63,10 +63,10 @@ study_key = {"runs": runs.config, "budget": asdict(budget)}
 # the thesis's 40-step vectors of realistic runs.
 
 # %%
-transfer = online.cached_study(
+transfer = online_studies.cached_study(
     "thesis_transfer",
     study_key,
-    lambda: pd.DataFrame([online.thesis_transfer(runs, budget, scale)]),
+    lambda: pd.DataFrame([online_studies.thesis_transfer(runs, budget, scale)]),
 )
 transfer.round(3)
 
@@ -79,7 +79,7 @@ transfer.round(3)
 # never straddle two splits.
 
 # %%
-compare = online.compare_classifiers(
+compare = online_studies.compare_classifiers(
     runs, budget, [{"kind": "raw"}, {"kind": "phase"}], progress=True, cache=study_key
 )
 summary = compare.groupby(["kind", "classifier"]).accuracy.agg(["mean", "std", "count"]).round(3)
@@ -126,10 +126,10 @@ save_figure(fig, "online_classifiers.png")
 
 # %%
 print("extra-channel noise scale (units per unit of range):", EXTRA_NOISE_SCALE)
-sensors = online.compare_classifiers(
+sensors = online_studies.compare_classifiers(
     runs, budget, [{"channel_set": c} for c in CHANNEL_SETS], classifiers=("kitt",), cache=study_key
 )
-windows = online.compare_classifiers(
+windows = online_studies.compare_classifiers(
     runs, budget, [{"window": w} for w in budget.window_lengths], classifiers=("kitt",),
     cache=study_key,
 )  # fmt: skip
@@ -183,10 +183,11 @@ nets
 # settled accuracy only ticks at least 4 s past the last boundary.
 
 # %%
-course_runs = online.simulate_courses(budget.courses, budget.course_patches)
-evals = online.evaluate_courses({"full": clf, "pruned": pruned}, course_runs)
+course_runs = online_eval.simulate_courses(budget.courses, budget.course_patches)
+evals = online_eval.evaluate_courses({"full": clf, "pruned": pruned}, course_runs)
 timing = {
-    name: online.tick_time(c, course_runs[0]) for name, c in (("full", clf), ("pruned", pruned))
+    name: online_eval.tick_time(c, course_runs[0])
+    for name, c in (("full", clf), ("pruned", pruned))
 }
 rows = []
 for name, ev in evals.items():
@@ -249,10 +250,10 @@ save_figure(fig, "online_detection_times.png")
 # `rerun recordings/online_crossing.rrd`.
 
 # %%
-from thesislib.sim.course import simulate_course  # noqa: E402
+from thesislib.sim import simulate_course  # noqa: E402
 from thesislib.viz.recording import RECORDINGS_DIR, record_crossing  # noqa: E402
 
-layout = online.course_layouts(1, budget.course_patches)[0]
-crossing = simulate_course(layout, online.COURSE_SEED, REALISTIC_OPTIONS)
+layout = online_eval.course_layouts(1, budget.course_patches)[0]
+crossing = simulate_course(layout, online_eval.COURSE_SEED, REALISTIC_OPTIONS)
 path = record_crossing(crossing, pruned, RECORDINGS_DIR / "online_crossing.rrd")
 print(f"{path}: {path.stat().st_size / 1e6:.1f} MB")

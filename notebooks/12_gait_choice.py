@@ -152,8 +152,11 @@ save_figure(fig, "gait_switching.png")
 # and the true terrain: `rerun recordings/gait_switching.rrd`.
 
 # %%
-from thesislib.sim import REALISTIC_OPTIONS  # noqa: E402
-from thesislib.sim.course import simulate_course, strip_course  # noqa: E402
+from thesislib.sim import (  # noqa: E402
+    REALISTIC_OPTIONS,  # noqa: E402
+    simulate_course,
+    strip_course,
+)
 from thesislib.viz.recording import RECORDINGS_DIR, record_crossing  # noqa: E402
 
 layout = strip_course(gc.GAIT_COURSE_SEED, budget.course_patches)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from thesislib.experiments import online
+from thesislib.experiments import online, online_eval
 from thesislib.experiments.online_data import (
     ONLINE_BUDGETS,
     RealisticRuns,
@@ -96,13 +96,13 @@ def test_fit_prune_and_the_two_prediction_paths_agree():
 def test_detection_times():
     truth = np.array([0] * 10 + [1] * 30 + [2] * 5 + [3] * 20)
     pred = np.array([0] * 10 + [0] * 5 + [1] * 25 + [1] * 5 + [3] * 3 + [0] + [3] * 16)
-    d = online.detection_times(pred, truth, hold=10)
+    d = online_eval.detection_times(pred, truth, hold=10)
     assert list(d["tick"]) == [10, 40, 45]
     assert list(d["to"]) == [1, 2, 3]
     assert d.detect_s.iloc[0] == pytest.approx(0.5)
     assert np.isinf(d.detect_s.iloc[1])  # never predicted 2
     assert d.detect_s.iloc[2] == pytest.approx(0.4)  # the first run of 3 was broken by a 0
-    short = online.detection_times(np.array([0, 0, 1, 1]), np.array([0, 0, 1, 1]), hold=10)
+    short = online_eval.detection_times(np.array([0, 0, 1, 1]), np.array([0, 0, 1, 1]), hold=10)
     assert short.detect_s.iloc[0] == 0.0  # the walk ends before 10 ticks: what is left counts
     with pytest.raises(ValueError, match="equal 1-D"):
-        online.detection_times(np.zeros(3), np.zeros(4))
+        online_eval.detection_times(np.zeros(3), np.zeros(4))

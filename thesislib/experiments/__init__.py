@@ -15,6 +15,14 @@
 - :mod:`.sim_sensitivity` -- servo stiffness and signal noise against terrain separability
 - :mod:`.comparison` -- every number of the thesis beside ours (thesis_vs_reproduction)
 - :mod:`.literature` -- published terrain classification results for legged robots (2.4)
+
+Beyond the thesis (notebooks 11-12):
+
+- :mod:`.online_data` -- the realistic protocol's runs, channel sets, windows, splits, budgets
+- :mod:`.online` -- the online classifier (phase-folded windows, kitt_nn), full and pruned
+- :mod:`.online_eval` -- walks across terrain patches: time to detect, per-tick accuracy, timing
+- :mod:`.online_studies` -- classifiers side by side, channels, window length, cached
+- :mod:`.gait_choice` -- cost of transport per terrain and gait, switching on detection
 """
 
 from .verification import MNIST_SETTINGS, XOR_SETTINGS, VerificationSettings, verification_run

@@ -6,7 +6,7 @@
   :func:`best_gaits`: the best gait per terrain and its margin over the default tripod.
 - :func:`gait_walks`: realistic single-terrain walks of one gait, as training data of that
   gait's online classifier (:func:`~thesislib.experiments.online.fit_online`).
-- Controllers (:class:`~thesislib.sim.course.GaitController`): :class:`SwitchingController`
+- Controllers (:class:`~thesislib.sim.walk.GaitController`): :class:`SwitchingController`
   switches to the best gait for the terrain its classifier detects (the classifier of the gait
   it walks), :class:`OracleController` to the best gait of the true terrain under the trunk.
 - :func:`compare_controllers`: switching, oracle and the fixed default tripod on seeded courses.
@@ -23,7 +23,8 @@ from .. import store
 from ..config import data_dir, get_scale
 from ..robot.gaits import GAITS, get_gait
 from ..sim import REALISTIC_OPTIONS, RunOptions, model_hash
-from ..sim.course import CourseLayout, GaitController, Patch, simulate_course, strip_course
+from ..sim.course import CourseLayout, Patch, strip_course
+from ..sim.walk import GaitController, simulate_course
 from ..terrains import TERRAIN_NAMES
 from .online_data import (
     EXTRA_NOISE_SCALE,

@@ -6,13 +6,13 @@ This replaces the thesis's lpzrobots/ODE simulation. The package's modules, bott
 :mod:`~thesislib.sim.failures` (why runs are dropped), :mod:`~thesislib.sim.batch` (seeded
 draws and the rollout-batch engine :class:`Runner`), :mod:`~thesislib.sim.runs`
 (:func:`simulate` and friends), :mod:`~thesislib.sim.sweep` (the stored sweep and the command
-line ``python -m thesislib.sim``) and :mod:`~thesislib.sim.course` (walks across terrain
-patches: :func:`~thesislib.sim.course.simulate_course`). The public names of all of them are re-exported here.
+line ``python -m thesislib.sim``) and :mod:`~thesislib.sim.course` (grounds of terrain
+patches) with :mod:`~thesislib.sim.walk` (walks across them: :func:`~thesislib.sim.walk.simulate_course`). The public names of all of them are re-exported here.
 """
 
 from ..robot.sensors import SENSOR_NAMES, SENSOR_RANGES
 from .batch import BATCH, REALISTIC_OPTIONS, PreparedBatch, Runner, RunOptions, draw_runs
-from .course import CourseLayout, CourseRun, Patch, simulate_course, strip_course
+from .course import CourseLayout, Patch, strip_course
 from .failures import DROP_REASONS, MIN_VALID
 from .model import (
     CONTROL_INTERVAL,
@@ -36,6 +36,7 @@ from .sweep import (
     sweep_dir,
     sweep_fingerprint,
 )
+from .walk import CourseRun, simulate_course
 
 __all__ = [
     "SENSOR_NAMES",

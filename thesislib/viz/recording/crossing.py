@@ -30,13 +30,13 @@ __all__ = ["record_crossing"]
 def record_crossing(
     run, classifier, path: str | Path, recording_id: str | None = None, *, probs=None
 ):
-    """Record a :class:`~thesislib.sim.course.CourseRun` and a classifier's predictions.
+    """Record a :class:`~thesislib.sim.walk.CourseRun` and a classifier's predictions.
 
     Parameters
     ----------
     run : CourseRun
         A walk simulated with ``keep_trajectory=True``
-        (:func:`thesislib.sim.course.simulate_course`).
+        (:func:`thesislib.sim.walk.simulate_course`).
     classifier : OnlineClassifier
         Predicts at every tick from the most recent window
         (:class:`thesislib.experiments.online.OnlineClassifier`).

@@ -1,0 +1,202 @@
+"""Evaluating an online classifier on walks across terrain patches (notebook 11).
+
+- :func:`detection_times`: time to detect a new terrain after each boundary of a walk;
+- :func:`course_layouts` / :func:`simulate_courses`: the seeded evaluation courses
+  (:func:`thesislib.sim.course.strip_course`, never used in training);
+- :func:`evaluate_courses`: per-tick predictions, accuracy and detection times of classifiers
+  (:class:`CourseEvaluation`);
+- :func:`tick_time`: per-tick inference time (network alone, and with the feature update).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from ..features.online import sliding_features
+from ..sim import REALISTIC_OPTIONS, RunOptions
+from ..sim.course import strip_course
+from ..sim.walk import CourseRun, simulate_course
+from .online import OnlineClassifier
+from .online_data import channels
+
+__all__ = [
+    "DETECTION_HOLD",
+    "COURSE_SEED",
+    "detection_times",
+    "CourseEvaluation",
+    "course_layouts",
+    "simulate_courses",
+    "evaluate_courses",
+    "tick_time",
+]
+
+#: A terrain counts as detected once the prediction has named it for this many ticks in a row
+#: (1 s at 10 Hz), or until the walk or the patch ends.
+DETECTION_HOLD = 10
+#: Base seed of the evaluation courses (never used for training runs).
+COURSE_SEED = 50_000
+
+
+def detection_times(
+    pred: np.ndarray, truth: np.ndarray, tick: float = 0.1, hold: int = DETECTION_HOLD
+) -> pd.DataFrame:
+    """Time to detect each terrain change of a walk.
+
+    Parameters
+    ----------
+    pred : ndarray, shape (n_ticks,), int
+        Predicted terrain per tick (-1 where there is no prediction yet).
+    truth : ndarray, shape (n_ticks,), int
+        True terrain per tick (under the trunk; -1 off the ground).
+    tick : float
+        Seconds per tick.
+    hold : int
+        Ticks the prediction must name the new terrain in a row (fewer when the patch or walk
+        ends first).
+
+    Returns
+    -------
+    DataFrame
+        One row per boundary: ``tick`` (first tick on the new terrain), ``from``, ``to``,
+        ``detect_s`` (seconds from the boundary to the first tick of the run of correct
+        predictions; inf if never detected before the next boundary or the end).
+    """
+    pred = np.asarray(pred)
+    truth = np.asarray(truth)
+    if pred.shape != truth.shape or pred.ndim != 1:
+        raise ValueError(
+            f"pred and truth must be equal 1-D shapes, got {pred.shape}, {truth.shape}"
+        )
+    change = np.flatnonzero((truth[1:] != truth[:-1]) & (truth[1:] >= 0) & (truth[:-1] >= 0)) + 1
+    ends = np.append(change[1:], len(truth))
+    rows = []
+    for b, end in zip(change, ends, strict=True):
+        new = truth[b]
+        ok = pred[b:end] == new
+        found = np.inf
+        for i in np.flatnonzero(ok):
+            need = min(hold, end - (b + i))
+            if ok[i : i + need].all():
+                found = i * tick
+                break
+        rows.append({"tick": int(b), "from": int(truth[b - 1]), "to": int(new), "detect_s": found})
+    return pd.DataFrame(rows, columns=["tick", "from", "to", "detect_s"])
+
+
+@dataclass(frozen=True)
+class CourseEvaluation:
+    """Per-tick predictions over courses (:func:`evaluate_courses`).
+
+    Attributes
+    ----------
+    ticks : DataFrame
+        One row per tick with a prediction: ``course``, ``tick``, ``time``, ``truth``, ``pred``,
+        ``confidence`` (the winning output's share), ``since`` (seconds since the last boundary,
+        or since the start on the first patch).
+    detections : DataFrame
+        :func:`detection_times` of every course, with a ``course`` column.
+    runs : list of CourseRun
+    """
+
+    ticks: pd.DataFrame
+    detections: pd.DataFrame
+    runs: list = field(repr=False)
+
+    @property
+    def accuracy(self) -> float:
+        t = self.ticks
+        return float((t.truth == t.pred).mean())
+
+    def settled_accuracy(self, after: float = 4.0) -> float:
+        """Per-tick accuracy over ticks at least ``after`` seconds past the last boundary (a
+        40-step window lies wholly on the trunk's terrain after 4 s)."""
+        t = self.ticks[self.ticks.since >= after]
+        return float((t.truth == t.pred).mean())
+
+    @property
+    def median_detect(self) -> float:
+        return float(np.quantile(self.detections.detect_s, 0.5, method="inverted_cdf"))
+
+    @property
+    def p90_detect(self) -> float:
+        return float(np.quantile(self.detections.detect_s, 0.9, method="inverted_cdf"))
+
+
+def course_layouts(n: int, n_patches: int, seed: int = COURSE_SEED) -> list:
+    """The seeded evaluation layouts (:func:`~thesislib.sim.course.strip_course`)."""
+    return [strip_course(seed + i, n_patches) for i in range(int(n))]
+
+
+def simulate_courses(
+    n: int, n_patches: int, seed: int = COURSE_SEED, options: RunOptions = REALISTIC_OPTIONS
+) -> list[CourseRun]:
+    """Walks across :func:`course_layouts`, course ``i`` simulated with seed ``seed + i``;
+    walks that flipped or left the ground are left out."""
+    out = []
+    for i, layout in enumerate(course_layouts(n, n_patches, seed)):
+        run = simulate_course(layout, seed + i, options, keep_trajectory=False)
+        if run.reason == 0:
+            out.append(run)
+    return out
+
+
+def evaluate_courses(clfs: dict, runs: list[CourseRun]) -> dict[str, CourseEvaluation]:
+    """Per-tick predictions and detection times of every classifier in ``clfs`` (name ->
+    :class:`OnlineClassifier`) over the course runs."""
+    out = {}
+    for name, clf in clfs.items():
+        ticks, dets = [], []
+        for c, run in enumerate(runs):
+            p = clf.predict_run(run)
+            ok = np.isfinite(p).all(axis=1)
+            pred = np.where(ok, np.nan_to_num(p).argmax(axis=1), -1)
+            conf = np.where(ok, np.nan_to_num(p).max(axis=1), np.nan)
+            sel = ok & (run.truth >= 0)
+            bnd = np.r_[0, run.boundaries]
+            idx = np.arange(len(run.truth))
+            since = (idx - bnd[np.searchsorted(bnd, idx, side="right") - 1]) * 0.1
+            ticks.append(
+                pd.DataFrame(
+                    {
+                        "course": c,
+                        "tick": np.flatnonzero(sel),
+                        "time": run.time[sel],
+                        "truth": run.truth[sel],
+                        "pred": pred[sel],
+                        "confidence": conf[sel],
+                        "since": since[sel],
+                    }
+                )
+            )
+            d = detection_times(pred, run.truth)
+            d.insert(0, "course", c)
+            dets.append(d)
+        out[name] = CourseEvaluation(pd.concat(ticks, ignore_index=True), pd.concat(dets), runs)
+    return out
+
+
+def tick_time(clf: OnlineClassifier, run: CourseRun, repeat: int = 3) -> dict[str, float]:
+    """Per-tick inference time (microseconds, best of ``repeat`` passes over the walk): the
+    network alone on a ready feature vector (``network_us``) and the whole tick, feature update
+    included (``tick_us``)."""
+    ch = channels(run.values, run.extras, clf.channel_set)
+    phase = run.phase
+    F = sliding_features(ch, phase, clf.window, clf.n_bins)
+    F = F[np.isfinite(F).all(axis=1)]
+    best_net, best_tick = np.inf, np.inf
+    for _ in range(repeat):
+        st = clf.stepper()
+        t0 = time.perf_counter()
+        for f in F:
+            st.forward(f)
+        best_net = min(best_net, (time.perf_counter() - t0) / len(F))
+        st = clf.stepper()
+        t0 = time.perf_counter()
+        for row, ph in zip(ch, phase, strict=True):
+            st.step(row, ph)
+        best_tick = min(best_tick, (time.perf_counter() - t0) / len(ch))
+    return {"network_us": best_net * 1e6, "tick_us": best_tick * 1e6}
