@@ -115,7 +115,9 @@ ax.axhline(0.85, color="k", ls="--", lw=1, label="target 0.85")
 ax.axhline(1 / 14, color="grey", ls=":", lw=1, label="chance")
 ax.set_ylabel("test accuracy (40-step windows)")
 ax.set_title(f"Realistic protocol, 14 terrains: raw vs phase-folded windows ({scale.name})")
-ax.legend(title="features", loc="upper left")
+ax.set_ylim(0, 1.05)
+ax.legend(title="features", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+fig.tight_layout()
 save_figure(fig, "online_classifiers.png")
 
 # %% [markdown]

@@ -90,7 +90,7 @@ class GaitBudget:
 
 
 GAIT_BUDGETS: dict[str, GaitBudget] = {
-    "quick": GaitBudget("quick", 1, 6.0, 8, 7.0, 2, 2),
+    "quick": GaitBudget("quick", 1, 5.0, 8, 6.0, 2, 2),
     "full": GaitBudget("full", 4, 20.0, 40, 14.0, 12, 4),
 }
 

@@ -90,13 +90,13 @@ ONLINE_BUDGETS: dict[str, OnlineBudget] = {
     "quick": OnlineBudget(
         name="quick",
         runs_per_terrain=12,
-        observations=2,
+        observations=1,
         epochs=30,
         patience=8,
         mlp_epochs=30,
         forest_trees=60,
         window_lengths=(10, 40),
-        courses=3,
+        courses=2,
         course_patches=3,
     ),
     "full": OnlineBudget(
