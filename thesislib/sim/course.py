@@ -18,7 +18,7 @@ straight path at :data:`MAX_SPEED` for the duration that leaves the ground.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -315,8 +315,8 @@ def course_model(layout: CourseLayout, draw: _CourseDraw | None = None) -> mujoc
     Without ``draw`` the patches are flat and carry their terrains' noise-free parameters.
     """
     if draw is None:
-        draw = _draw_course(layout, 0, RunOptions())
-        draw.fields[:] = [np.zeros_like(f) for f in draw.fields]
+        drawn = _draw_course(layout, 0, RunOptions())
+        draw = replace(drawn, fields=[np.zeros_like(f) for f in drawn.fields])
     return _compile(layout, draw)
 
 
