@@ -39,8 +39,9 @@ print(MNIST_PROTOCOL)
 # every sample (batch 1) because this project's network sums the mini-batch gradient (Eq 3.8),
 # and with batches of 10 a [2, 100, 1] sigmoid net diverges at lr 0.5 (see `XOR_PROTOCOL`).
 # Retraining follows the thesis's code: a candidate below the requirement is retrained up to
-# 100 epochs, giving up after 10 without improvement; an accepted one is trained on while its
-# validation accuracy still improves, so the kept net is the best its structure reaches.
+# 100 epochs, giving up once its validation error is the worst of the last 10 epochs (the
+# stability threshold of the thesis code's `try_to_train`); an accepted one is trained on while
+# its validation accuracy still improves, so the kept net is the best its structure reaches.
 # Each observation draws its own XOR data (seed = observation) split 50/25/25 into training,
 # validation and test data, and its own initial weights (N(0, 1/n_in), the network's default).
 
@@ -101,8 +102,9 @@ plt.show()
 # %% [markdown]
 # ## MNIST: [784, 15, 10] (section 5.2.2)
 # Required validation accuracy 0.89, learning rate 0.1, levels [50, 35, 20, 10, 5, 0], 10
-# epochs of dense training, retraining as for XOR (up to 100 epochs, patience 10, then on while
-# the validation accuracy improves). Initial weights are
+# epochs of dense training, retraining as in the thesis's code (up to 100 epochs, the error
+# window of 10 epochs, and stopping as soon as the requirement holds, as `try_to_train` does;
+# training accepted nets on while they improve kept more synapses here). Initial weights are
 # N(0, 1/784) rather than the thesis code's N(0, 1) (see `MNIST_PROTOCOL`). Quick scale uses
 # the first `scale.mnist_train` / `mnist_val` / `mnist_test` images.
 

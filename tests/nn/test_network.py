@@ -173,6 +173,44 @@ def test_patience_restores_start_when_training_only_hurts():
         assert w.tobytes() == wg.tobytes()
 
 
+@pytest.mark.parametrize("patience", [1, 3, 6])
+def test_error_window_stability_is_the_thesis_codes_rule(patience):
+    """``stability="error_window"`` stops at the first epoch whose validation error is no lower
+    than any of the ``patience - 1`` before it (kitt_nn's ``BackPropagation.try_to_train``),
+    never earlier than ``patience`` epochs: checked against a plain loop over the recorded
+    errors."""
+    from thesislib.nn.checks import labels_from_targets, targets
+    from thesislib.nn.training import TrainingRules, run_epochs
+
+    X, y = make_xor(seed=0, n_per_class=100, min_distance=0.1)
+    Xtr, ytr, Xva, yva, _, _ = train_val_test_split(X, y, seed=0)
+    stops = []
+    for lr in (0.3, 3.0, 30.0):  # smooth descent, noisy, diverging-ish
+        net = FeedForwardNetwork([2, 10, 1], seed=2)
+        T, Tv = targets(ytr, len(ytr), 1), targets(yva, len(yva), 1)
+        rng = np.random.default_rng(0)
+        rules = TrainingRules(max_epochs=80, patience=patience, stability="error_window")
+        run, _ = run_epochs(
+            net, Xtr, T, labels_from_targets(T), rules, learning_rate=lr, batch_size=10,
+            next_order=lambda r=rng: r.permutation(len(ytr)), val=(Xva, Tv, labels_from_targets(Tv)),
+        )  # fmt: skip
+        errs = [h["val_error"] for h in net.history]
+        assert run == len(errs)
+        expected = 80
+        for i in range(patience - 1, len(errs)):
+            prev = errs[i - patience + 1 : i]
+            if not prev or errs[i] >= max(prev):
+                expected = i + 1
+                break
+        assert run == expected
+        stops.append(run)
+    assert min(stops) >= patience
+    if patience > 1:
+        assert max(stops) > patience  # the rule does not always fire at once
+    with pytest.raises(ValueError, match="stability"):
+        TrainingRules(max_epochs=1, stability="loss")
+
+
 # ------------------------------------------------------------------ synapse removal
 def _pruned_net(seed=0):
     X, y = _toy(n=80, n_in=6, n_classes=3, seed=seed)

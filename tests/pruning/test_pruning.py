@@ -282,6 +282,7 @@ def test_compacted_retraining_matches_full(xor_data):
         ({"required_accuracy": 1.5}, "required_accuracy"),
         ({"criterion": "nope"}, "unknown criterion"),
         ({"retrain_until": "forever"}, "retrain_until"),
+        ({"stability": "loss"}, "stability"),
         ({"patience": 0}, "patience"),
         ({"learning_rate": -1.0}, "learning_rate"),
         ({"X_test": np.zeros((3, 2))}, "both X_test and y_test"),
@@ -436,6 +437,25 @@ def test_cached_prune(tmp_path, xor_data):
         **{**kw, "levels": [50, 5, 0]},
     )
     assert len(list(tmp_path.glob("*.npz"))) == 4 and other.levels == (50, 5, 0)
+    # prune's defaults are part of the key: naming a default is the same entry, and a changed
+    # default (here patched in the key's table) is a new one
+    same = pruning.cached_prune(
+        tmp_path, key, FeedForwardNetwork([2, 8, 1], seed=1), Xtr, ytr, Xv, yv,
+        **{**kw, "stability": "error_window", "progress": True},
+    )  # fmt: skip
+    assert len(list(tmp_path.glob("*.npz"))) == 4
+    pd.testing.assert_frame_equal(same.history, c.history)  # read back: same seconds
+    from thesislib.pruning import results
+
+    monkey = pytest.MonkeyPatch()
+    monkey.setitem(results._PRUNE_DEFAULTS, "stability", "accuracy")
+    try:
+        pruning.cached_prune(
+            tmp_path, key, FeedForwardNetwork([2, 8, 1], seed=1), Xtr, ytr, Xv, yv, **kw
+        )
+    finally:
+        monkey.undo()
+    assert len(list(tmp_path.glob("*.npz"))) == 5
 
 
 def test_callback_once_per_row(xor_data):

@@ -7,8 +7,10 @@ applies the rules of the thesis (section 3.2, 3.4.2):
 - T2: at most ``max_epochs`` epochs;
 - T1: stop after the first epoch whose training error is below ``stop_error``;
 - a target: stop as soon as the monitored accuracy reaches ``target_accuracy``;
-- the stability threshold: stop once the monitored accuracy has not improved for ``patience``
-  epochs;
+- the stability threshold, by ``stability``: ``"accuracy"`` stops once the monitored accuracy
+  has not improved for ``patience`` epochs; ``"error_window"`` is the rule of the thesis's code
+  (``BackPropagation.try_to_train``): stop once the newest monitored error is no lower than any
+  of the ``patience - 1`` epochs before it (the worst of the last ``patience`` epochs);
 - best weights: with ``keep_best="always"`` the best weights seen (the starting weights count)
   are restored at the end; with ``keep_best="if_worse"`` only when the last epoch is worse than
   the best.
@@ -97,6 +99,10 @@ class _Trainer:
             b[layer] -= self.gb[layer]
 
 
+STABILITY_RULES = ("accuracy", "error_window")
+"""The stability thresholds of :class:`TrainingRules`."""
+
+
 @dataclass(frozen=True)
 class TrainingRules:
     """When :func:`run_epochs` stops, and which weights it keeps (see the module docstring).
@@ -110,7 +116,13 @@ class TrainingRules:
     target_accuracy : float or None
         Stop once the monitored accuracy is at least this.
     patience : int or None
-        Stability threshold: epochs without improvement of the monitored accuracy.
+        Stability threshold, in epochs (see ``stability``).
+    stability : {"accuracy", "error_window"}
+        ``"accuracy"``: stop after ``patience`` epochs without improvement of the monitored
+        accuracy over the best so far (the starting weights count). ``"error_window"`` (the
+        thesis's code): stop once the newest monitored error (the mean squared error the
+        network minimises) is not below any of the ``patience - 1`` epochs' errors before it;
+        it never stops before ``patience`` epochs and ignores the starting weights.
     keep_best : {None, "always", "if_worse"}
         Track the best monitored accuracy (the starting weights count) and restore its weights
         at the end: always, or only when the last epoch is worse than the best.
@@ -120,7 +132,12 @@ class TrainingRules:
     stop_error: float | None = None
     target_accuracy: float | None = None
     patience: int | None = None
+    stability: str = "accuracy"
     keep_best: str | None = None
+
+    def __post_init__(self):
+        if self.stability not in STABILITY_RULES:
+            raise ValueError(f"stability must be one of {STABILITY_RULES}, got {self.stability!r}")
 
 
 def run_epochs(
@@ -163,9 +180,11 @@ def run_epochs(
     trainer = _Trainer(net, batch_size, float(learning_rate))
     scored = (X, T, labels) if val is None else val
     keep = rules.keep_best is not None
-    watch = keep or rules.patience is not None  # track the best monitored accuracy
-    needs_acc = watch or rules.target_accuracy is not None
+    window = rules.patience is not None and rules.stability == "error_window"
+    watch = keep or (rules.patience is not None and not window)  # track the best accuracy
+    needs_acc = watch or window or rules.target_accuracy is not None
     best, best_acc, since_best = None, float("nan"), 0
+    errors: list[float] = []
     if watch:
         best_acc = net._evaluate(*scored)[0]
         best = net.snapshot() if keep else None
@@ -206,9 +225,12 @@ def run_epochs(
         if not needs_acc:
             continue
         if monitor:
-            acc = rec["val_accuracy"] if val is not None else rec["train_accuracy"]
+            if val is not None:
+                acc, err = rec["val_accuracy"], rec["val_error"]
+            else:
+                acc, err = rec["train_accuracy"], rec["train_error"]
         else:
-            acc = net._evaluate(*scored)[0]
+            acc, err = net._evaluate(*scored)
         if watch:
             if acc > best_acc:
                 best_acc, since_best = acc, 0
@@ -217,7 +239,12 @@ def run_epochs(
                 since_best += 1
         if rules.target_accuracy is not None and acc >= rules.target_accuracy:
             break
-        if rules.patience is not None and since_best >= rules.patience:
+        if window:
+            errors.append(err)
+            prev = errors[-rules.patience : -1]
+            if len(errors) >= rules.patience and (not prev or err >= max(prev)):
+                break
+        elif rules.patience is not None and since_best >= rules.patience:
             break
     if rules.keep_best == "always" or (rules.keep_best == "if_worse" and acc < best_acc):
         net.restore(best)
@@ -350,13 +377,15 @@ def retrain(
     rng: np.random.Generator,
     target_accuracy: float | None = None,
     patience: int | None = None,
+    stability: str = "accuracy",
 ) -> tuple[int, float]:
     """Retrain ``net`` in place, watching the validation accuracy (the pruning loop's rule).
 
     Every epoch shuffles with a fresh generator seeded by ``rng.integers(2**31 - 1)``.
-    Training stops at ``target_accuracy`` (when given), after ``patience`` epochs without
-    improvement (when given) or after ``max_epochs``; the best weights seen (the starting
-    weights count) come back when the last epoch is worse. ``history`` gets one row per
+    Training stops at ``target_accuracy`` (when given), at the stability threshold of
+    ``patience`` epochs (when given; ``stability`` as in :class:`TrainingRules`) or after
+    ``max_epochs``; the best weights seen (the starting weights count) come back when the last
+    epoch is worse. ``history`` gets one row per
     epoch with NaN metrics.
 
     Returns
@@ -376,6 +405,7 @@ def retrain(
         max_epochs=int(max_epochs),
         target_accuracy=target_accuracy,
         patience=patience,
+        stability=stability,
         keep_best="if_worse",
     )
     return run_epochs(

@@ -10,8 +10,8 @@ accuracy, and repeats:
    network's *true* initial weights (``network.initial_weights``; the original code compared a
    reloaded net against a fresh random draw, a bug we do not copy);
 3. check the validation accuracy; if it dropped below the requirement, retrain the copy on the
-   training data (up to ``retrain_epochs``, giving up after ``patience`` epochs without
-   improvement: the thesis's stability threshold);
+   training data (up to ``retrain_epochs``; the thesis's stability threshold gives up once the
+   validation error has stopped falling for ``patience`` epochs, ``stability``);
 4. if the requirement holds, the copy becomes the current network and the level stays; if not,
    the level goes down one step (``levels`` is strictly decreasing); if even a single synapse
    could not be removed (or the last level failed), stop: the current network is the minimal
@@ -122,6 +122,7 @@ def _retrain(
     rng: np.random.Generator,
     until: str,
     compact_below: float,
+    stability: str = "accuracy",
 ) -> tuple[int, float]:
     """Retrain ``net`` in place; returns (epochs run, validation accuracy at the end)."""
     X, y, Xv, yv = data["X_train"], data["y_train"], data["X_val"], data["y_val"]
@@ -142,6 +143,7 @@ def _retrain(
         rng=rng,
         target_accuracy=required if until == "required" else None,
         patience=patience,
+        stability=stability,
     )
     if target is not net:
         net.update_from_subnetwork(target, keep)
@@ -166,6 +168,7 @@ def prune(
     train_epochs: int = 100,
     retrain_epochs: int = 100,
     patience: int | None = 10,
+    stability: str = "error_window",
     retrain_until: str = "best",
     improve_patience: int | None = None,
     cleanup: bool = True,
@@ -211,15 +214,24 @@ def prune(
     retrain_epochs : int
         Most epochs to retrain after one pruning step (thesis code: 100).
     patience : int or None
-        Stability threshold: give up retraining after this many epochs without improvement of
-        the validation accuracy (thesis code: 10). None: never give up early.
+        Stability threshold in epochs (thesis code: ``n_stable`` 10), read by ``stability``.
+        None: never give up early.
+    stability : {"error_window", "accuracy"}
+        When a pruned candidate's retraining gives up. ``"error_window"`` (default) is the
+        thesis code's rule (``BackPropagation.try_to_train``): give up once the newest
+        validation error is no lower than any of the ``patience - 1`` epochs before it, so a
+        retraining that still lowers the error goes on (up to ``retrain_epochs``).
+        ``"accuracy"``: give up after ``patience`` epochs without a new best validation
+        accuracy, the starting accuracy included (this project's rule before issue 12). The
+        accepted candidate's further training (``retrain_until="best"``) and ``final_epochs``
+        always watch the accuracy.
     retrain_until : {"best", "required", "stable"}
-        ``"best"`` (default, the thesis code's loop): a candidate below the requirement is
-        retrained until it holds (at most ``retrain_epochs``, giving up after ``patience``
-        epochs without improvement); a candidate that meets it (right after pruning or after
+        ``"best"`` (default): a candidate below the requirement is retrained until it holds
+        (at most ``retrain_epochs``, or until the stability threshold gives up); a candidate that meets it (right after pruning or after
         retraining) is trained on while its validation accuracy still improves, and its best
         weights are kept: the kept network is the best its structure reaches, not the first
-        that passes. ``"required"`` stops retraining as soon as the requirement holds;
+        that passes. ``"required"`` stops retraining as soon as the requirement holds (what
+        the thesis code's ``try_to_train`` does);
         ``"stable"`` retrains a candidate below the requirement until ``patience`` epochs bring
         no improvement.
     improve_patience : int, optional
@@ -274,6 +286,8 @@ def prune(
         crit_name, crit = getattr(criterion, "__name__", "custom"), criterion
     else:
         raise ValueError(f"criterion must be a name in {sorted(CRITERIA)} or a callable")
+    if stability not in training.STABILITY_RULES:
+        raise ValueError(f"stability must be one of {training.STABILITY_RULES}, got {stability!r}")
     if retrain_until not in ("best", "required", "stable"):
         raise ValueError(
             f"retrain_until must be 'best', 'required' or 'stable', got {retrain_until!r}"
@@ -356,6 +370,7 @@ def prune(
         "train_epochs": train_epochs,
         "retrain_epochs": retrain_epochs,
         "patience": patience,
+        "stability": stability,
         "retrain_until": retrain_until,
         "improve_patience": improve_patience,
         "cleanup": cleanup,
@@ -396,6 +411,7 @@ def prune(
                 rng,
                 "required" if retrain_until == "best" else retrain_until,
                 compact_below,
+                stability,
             )
         if retrain_until == "best" and val_acc >= required and epochs < retrain_epochs:
             # accepted: keep training while the validation accuracy still improves

@@ -45,15 +45,16 @@ class PruningProtocol:
         What we use with this project's network (summed mini-batch gradient, Eq 3.8).
     thesis_learning_rate : float
         What the thesis states; differs from ``learning_rate`` where noted.
-    batch_size, train_epochs, retrain_epochs, patience, retrain_until, improve_patience,
-    final_epochs
+    batch_size, train_epochs, retrain_epochs, patience, stability, retrain_until,
+    improve_patience, final_epochs
         As in :func:`prune`.
     init : {"scaled", "normal"}
         Initial weights of :meth:`network`: N(0, 1/n_in) (the network's default) or N(0, 1)
         (the thesis's code).
 
-    The defaults are the thesis code's loop (field notes): retrain every pruned candidate up to
-    100 epochs, give up after 10 without improvement, keep the best weights.
+    The defaults are the thesis code's loop (``kitt_prune`` and ``try_to_train``): retrain every
+    pruned candidate up to 100 epochs, giving up once the validation error has stopped falling
+    for 10 epochs (``stability="error_window"``), and keep the best weights.
     """
 
     name: str
@@ -67,6 +68,7 @@ class PruningProtocol:
     train_epochs: int = 100
     retrain_epochs: int = 100
     patience: int | None = 10
+    stability: str = "error_window"
     retrain_until: str = "best"
     improve_patience: int | None = None
     final_epochs: int = 0
@@ -92,6 +94,7 @@ class PruningProtocol:
             "train_epochs": self.train_epochs,
             "retrain_epochs": self.retrain_epochs,
             "patience": self.patience,
+            "stability": self.stability,
             "retrain_until": self.retrain_until,
             "improve_patience": self.improve_patience,
             "final_epochs": self.final_epochs,
@@ -131,10 +134,13 @@ MNIST_PROTOCOL = PruningProtocol(
     # happened to move: the loop stalled at 295-313 synapses (N(0, 1), seed 0) against 219 with
     # N(0, 1/784) at the same accuracy. The weight-change criterion itself is unchanged.
     init="scaled",
-    # Retraining as in the thesis code (up to 100 epochs, patience 10), stopping once the
-    # requirement holds: training accepted candidates on while they improve ("best") cost more
-    # and kept more synapses on MNIST (seed 0: 237 synapses in 89 s with improve_patience 1,
-    # 262 in 218 s with 2, against 224 in 65 s here, on a loaded 2-core machine).
+    # Retraining as in the thesis code: up to 100 epochs, the error window of 10 epochs
+    # (stability="error_window"), stopping as soon as the requirement holds (the code's
+    # try_to_train returns at the first epoch that reaches it). Training accepted candidates on
+    # while they improve ("best") kept more synapses on MNIST: seeds 0-3 ended at 237, 263, 298
+    # and 270 synapses with improve_patience 1 (accuracy rule) against 224, 231, 252 and 218
+    # with "required"; with the error window, seeds 9, 0, 2, 8 at 248, 218, 289, 262 against
+    # 280, 210, 254, 246 (issue 12).
     retrain_until="required",
 )
 """Section 5.2.2: MNIST, [784, 15, 10], required 0.89, levels [50, 35, 20, 10, 5, 0]."""

@@ -12,6 +12,7 @@ recomputed with a warning.
 
 from __future__ import annotations
 
+import inspect
 import math
 from pathlib import Path
 
@@ -131,6 +132,14 @@ def load_result(path: str | Path) -> PruningResult:
     return _decode(entry, str(path))
 
 
+_PRUNE_DEFAULTS = {
+    name: p.default
+    for name, p in inspect.signature(prune).parameters.items()
+    if p.default is not inspect.Parameter.empty and not isinstance(p.default, np.ndarray)
+}
+"""The defaults of :func:`prune`'s keyword arguments, part of every :func:`cached_prune` key."""
+
+
 def cached_prune(
     cache_dir: str | Path,
     key: dict,
@@ -144,14 +153,18 @@ def cached_prune(
     """:func:`prune`, cached in the store under ``cache_dir``.
 
     The entry's key covers ``key`` (a label: data set, scale, seed, ... also used in the file
-    name), every keyword argument of :func:`prune`, the content of ``network`` (structure,
+    name), every keyword argument of :func:`prune` (defaults included, so a changed default
+    is a new entry; ``progress`` and ``callback`` do not change a result and are left out),
+    the content of ``network`` (structure,
     transfer, weights, initial weights: :meth:`~thesislib.nn.FeedForwardNetwork.fingerprint`)
     and of every data array. A stored result is reused only when all of these match; a
     truncated or edited one is recomputed with a warning.
     """
     data = {"X_train": X_train, "y_train": y_train, "X_val": X_val, "y_val": y_val}
     arrays = {k: v for k, v in kwargs.items() if isinstance(v, np.ndarray)}
-    others = {k: v for k, v in kwargs.items() if k not in arrays}
+    others = {**_PRUNE_DEFAULTS, **{k: v for k, v in kwargs.items() if k not in arrays}}
+    for k in ("progress", "callback", *arrays):
+        others.pop(k, None)
     name = "_".join(str(key.get(k, "")) for k in ("name", "criterion", "seed") if k in key)
     folder = Path(cache_dir)
     return store.cached(
