@@ -48,6 +48,7 @@ ONLINE_PROTOCOL = PruningProtocol(
     batch_size=10,
     train_epochs=100,
     retrain_until="required",
+    stability="accuracy",  # as TERRAIN_PROTOCOL: the measured results used this rule
     init="scaled",
 )
 #: The pruned network keeps the dense network's validation accuracy minus this.

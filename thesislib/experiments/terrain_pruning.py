@@ -72,6 +72,10 @@ TERRAIN_PROTOCOL = PruningProtocol(
     batch_size=10,
     train_epochs=100,  # dense training: up to 100 epochs, patience 10 (validation accuracy)
     retrain_until="required",  # as MNIST_PROTOCOL: stop retraining once the requirement holds
+    # The README's terrain-pruning results were measured with this stability threshold (10
+    # epochs without a new best validation accuracy); the thesis code's error window, the
+    # default since issue 12, is not yet re-measured on the terrain data.
+    stability="accuracy",
     init="scaled",
 )
 """ds_01 [960, 20, 14]; ``required_accuracy`` is the request of :func:`required_accuracy`."""
