@@ -6,7 +6,8 @@ the same commit and says why in its message; any other change must leave them as
 
 Updates so far: issue 12 (Tables 5.1 and 5.2 only: Table 5.1 gained the default-initialisation
 row and the std column; Table 5.2 follows the thesis code's retraining, up to 100 epochs with
-patience 10); issue 13 (the sweep and the datasets: the sensors read in lpzrobots' units,
+patience 10; and again when retraining took the thesis code's stability threshold, the error
+window of 10 epochs); issue 13 (the sweep and the datasets: the sensors read in lpzrobots' units,
 angles scaled over the joint limits and foot contacts as the scaled penetration, and the terrain
 mapping's sinkage friction for soft ground; model hash mapping version 2).
 Content hashes cover every array's name, dtype, shape and bytes (npz files themselves carry
