@@ -385,8 +385,7 @@ def retrain(
     Training stops at ``target_accuracy`` (when given), at the stability threshold of
     ``patience`` epochs (when given; ``stability`` as in :class:`TrainingRules`) or after
     ``max_epochs``; the best weights seen (the starting weights count) come back when the last
-    epoch is worse. ``history`` gets one row per
-    epoch with NaN metrics.
+    epoch is worse. ``history`` gets one row per epoch with NaN metrics.
 
     Returns
     -------

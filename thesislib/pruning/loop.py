@@ -227,10 +227,10 @@ def prune(
         always watch the accuracy.
     retrain_until : {"best", "required", "stable"}
         ``"best"`` (default): a candidate below the requirement is retrained until it holds
-        (at most ``retrain_epochs``, or until the stability threshold gives up); a candidate that meets it (right after pruning or after
-        retraining) is trained on while its validation accuracy still improves, and its best
-        weights are kept: the kept network is the best its structure reaches, not the first
-        that passes. ``"required"`` stops retraining as soon as the requirement holds (what
+        (at most ``retrain_epochs``, or until the stability threshold gives up); a candidate
+        that meets it (right after pruning or after retraining) is trained on while its
+        validation accuracy still improves, and its best weights are kept: the kept network is
+        the best its structure reaches, not the first that passes. ``"required"`` stops retraining as soon as the requirement holds (what
         the thesis code's ``try_to_train`` does);
         ``"stable"`` retrains a candidate below the requirement until ``patience`` epochs bring
         no improvement.

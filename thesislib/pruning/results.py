@@ -155,9 +155,8 @@ def cached_prune(
     The entry's key covers ``key`` (a label: data set, scale, seed, ... also used in the file
     name), every keyword argument of :func:`prune` (defaults included, so a changed default
     is a new entry; ``progress`` and ``callback`` do not change a result and are left out),
-    the content of ``network`` (structure,
-    transfer, weights, initial weights: :meth:`~thesislib.nn.FeedForwardNetwork.fingerprint`)
-    and of every data array. A stored result is reused only when all of these match; a
+    the content of ``network`` (structure, transfer, weights, initial weights:
+    :meth:`~thesislib.nn.FeedForwardNetwork.fingerprint`) and of every data array. A stored result is reused only when all of these match; a
     truncated or edited one is recomputed with a warning.
     """
     data = {"X_train": X_train, "y_train": y_train, "X_val": X_val, "y_val": y_val}
