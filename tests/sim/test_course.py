@@ -127,3 +127,41 @@ def test_controller_switches_are_recorded_and_bad_choices_refused():
         simulate_course(layout, 1, REALISTIC_OPTIONS, controller=_Fixed(("tripod",), 5))
     with pytest.raises(ValueError, match="not both"):
         simulate_course(layout, 1, gait="wave", controller=_Fixed(("tripod",)))
+
+
+def test_electrical_energy_and_batched_walks():
+    from thesislib.robot.servo import SERVO
+    from thesislib.sim.walk import simulate_courses
+
+    layouts = [_two_strips(duration=3.0) for _ in range(3)]
+    one = [simulate_course(lay, s, REALISTIC_OPTIONS, gait="wave") for s, lay in
+           zip((4, 5, 6), layouts, strict=True)]  # fmt: skip
+    for threads in (1, 2):
+        many = simulate_courses(layouts, [4, 5, 6], REALISTIC_OPTIONS, gait="wave",
+                                n_threads=threads)  # fmt: skip
+        for a, b in zip(one, many, strict=True):
+            assert a.values.tobytes() == b.values.tobytes()
+            assert a.electrical_parts.tobytes() == b.electrical_parts.tobytes()
+            assert b.qpos is None
+    run = one[0]
+    assert run.electrical_parts.shape == (len(run.truth), 3)
+    # idle power is paid every tick; copper loss exceeds nothing negative
+    np.testing.assert_allclose(run.electrical_parts[:, 2], 18 * SERVO.idle_power * 0.1)
+    assert (run.electrical_parts >= 0).all()
+    np.testing.assert_allclose(run.electrical, run.electrical_parts.sum(axis=1))
+    assert ((run.beyond_envelope >= 0) & (run.beyond_envelope <= 1)).all()
+    with pytest.raises(ValueError, match="equal length"):
+        simulate_courses(layouts, [1], REALISTIC_OPTIONS, gait="wave")
+    with pytest.raises(ValueError, match="one duration"):
+        simulate_courses([layouts[0], _two_strips(duration=2.0)], [1, 2], gait="wave")
+
+
+class _Float(_Fixed):
+    def choose(self, tick, values, extras, phase):
+        return 1.0
+
+
+def test_a_controller_must_return_an_integer_index():
+    layout = _two_strips(duration=2.0)
+    with pytest.raises(ValueError, match=r"chose gait 1.0 at tick 0: expected an integer"):
+        simulate_course(layout, 1, REALISTIC_OPTIONS, controller=_Float(("tripod", "wave")))

@@ -6,7 +6,9 @@ CPG gait (the tripod of the runs, :mod:`thesislib.sim.runs`, or any gait of
 open loop (one ``mujoco.rollout``) or with a :class:`GaitController` that picks the gait tick by
 tick from what the robot senses. It returns a :class:`CourseRun`: the 24 sensors and extra
 channels at 10 Hz, the CPG outputs the controller knows, the true terrain under the trunk at
-every tick, the actuators' work per tick (cost of transport) and the trajectory.
+every tick, the actuators' mechanical work and the servos' electrical energy per tick
+(:mod:`thesislib.robot.servo`) and the trajectory. :func:`simulate_courses` walks several
+layouts open loop in one ``mujoco.rollout`` call (threads; the same bytes as one by one).
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from mujoco import rollout as mj_rollout
 from ..checks import check_seed
 from ..robot.cpg import cpg_outputs, cpg_period, motor_to_angle, tripod_commands
 from ..robot.sensors import N_ANGLES, SENSOR_NAMES
-from .batch import RunOptions, readout, servo_targets
+from ..robot.servo import beyond_envelope, servo_power
+from .batch import RunOptions, _n_threads, readout, servo_targets
 from .course import CourseLayout, _compile, _draw_course, _mesh_depth
 from .model import (
     _STATE_SPEC,
@@ -32,10 +35,19 @@ from .model import (
     _base,
 )
 
-__all__ = ["CourseRun", "GaitController", "COURSE_DROP_REASONS", "simulate_course"]
+__all__ = [
+    "CourseRun",
+    "GaitController",
+    "COURSE_DROP_REASONS",
+    "ENERGY_PARTS",
+    "simulate_course",
+    "simulate_courses",
+]
 
 #: Why a course run is flagged (code = position + 1; 0: fine).
 COURSE_DROP_REASONS: tuple[str, ...] = ("nonfinite", "unstable", "flipped", "off_course")
+#: Columns of :attr:`CourseRun.electrical_parts` (:func:`~thesislib.robot.servo.servo_power`).
+ENERGY_PARTS: tuple[str, ...] = ("copper", "motion", "idle")
 
 
 def _smooth_path(xy: np.ndarray, width: int) -> np.ndarray:
@@ -79,6 +91,13 @@ class CourseRun:
     energy : ndarray, shape (n_samples,)
         Mechanical work of the 18 actuators in each tick, ``sum |torque x joint velocity| dt``
         over its physics steps (J).
+    electrical_parts : ndarray, shape (n_samples, 3)
+        Electrical energy the 18 servos draw in each tick (J), by :data:`ENERGY_PARTS`: copper
+        loss, mechanical power drawn, idle (:func:`~thesislib.robot.servo.servo_power` of every
+        physics step's torques and joint speeds, with :data:`~thesislib.robot.servo.SERVO`).
+    beyond_envelope : ndarray, shape (n_samples,)
+        Share of the tick's joint-steps whose torque and speed lie beyond the datasheet servo's
+        torque-speed line (:func:`~thesislib.robot.servo.beyond_envelope`).
     gait_index : ndarray, shape (n_samples,), int
         Index into ``gaits`` of the gait whose command each tick sent.
     gaits : tuple of str
@@ -101,6 +120,13 @@ class CourseRun:
     gait_index: np.ndarray = field(repr=False, default=None)
     gaits: tuple = ("tripod",)
     mass: float = float("nan")
+    electrical_parts: np.ndarray = field(repr=False, default=None)
+    beyond_envelope: np.ndarray = field(repr=False, default=None)
+
+    @property
+    def electrical(self) -> np.ndarray:
+        """Electrical energy of each tick (J), shape (n_samples,)."""
+        return self.electrical_parts.sum(axis=1)
 
     def cost_of_transport(self, ticks: slice = slice(None)) -> float:
         """Mechanical cost of transport over ``ticks``: the actuators' absolute work
@@ -125,14 +151,19 @@ class CourseRun:
 class GaitController:
     """The interface of a closed-loop gait controller for :func:`simulate_course`.
 
-    The walk calls :meth:`reset` once, then after every tick :meth:`choose` with that tick's
-    sensors (noise included), extra channels and CPG phase; it returns the index into
-    :attr:`gaits` of the gait whose command the next tick sends. The CPG keeps its state across
-    a switch and takes the new gait's weights.
+    The walk calls :meth:`check_layout` with the layout it walks and :meth:`reset` once, then
+    after every tick :meth:`choose` with that tick's sensors (noise included), extra channels
+    and CPG phase; it returns the (integer) index into :attr:`gaits` of the gait whose command
+    the next tick sends. The CPG keeps its state across a switch and takes the new gait's
+    weights.
     """
 
     gaits: tuple = ()
     initial: int = 0
+
+    def check_layout(self, layout: CourseLayout) -> None:
+        """Refuse (``ValueError``) a layout the controller was not built for (default: any
+        layout is fine)."""
 
     def reset(self) -> None:  # pragma: no cover - interface
         pass
@@ -148,6 +179,137 @@ def _leg_dofs(model: mujoco.MjModel) -> np.ndarray:
 
 def _cpg_step(o: np.ndarray, cpg) -> np.ndarray:
     return np.tanh(cpg.weights @ o + cpg.biases)  # Eq 4.1, 4.2
+
+
+@dataclass
+class _Walk:
+    """One walk set up for simulation (:func:`_prepare`)."""
+
+    layout: CourseLayout
+    seed: int
+    options: RunOptions
+    gaits: tuple | None
+    cpg0: object
+    base: object
+    draw: object
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    noise: np.ndarray | None
+
+
+def _prepare(layout, seed, options, gait, controller) -> _Walk:
+    from ..robot.gaits import get_gait
+
+    if not isinstance(layout, CourseLayout):
+        raise TypeError(f"layout must be a CourseLayout, got {type(layout).__name__}")
+    if gait is not None and controller is not None:
+        raise ValueError("give a gait or a controller, not both")
+    seed = check_seed(seed)
+    options = options or RunOptions()
+    if controller is not None:
+        gaits = tuple(get_gait(g) for g in controller.gaits)
+        initial = controller.initial
+        if (
+            not gaits
+            or isinstance(initial, bool)
+            or not isinstance(initial, int | np.integer)
+            or not 0 <= int(initial) < len(gaits)
+        ):
+            raise ValueError(
+                f"the controller needs gaits and an integer initial gait index in "
+                f"[0, {len(gaits)}), got gaits {controller.gaits!r}, initial {initial!r}"
+            )
+        cpg0 = gaits[int(initial)].cpg
+        check = getattr(controller, "check_layout", None)  # duck-typed controllers may lack it
+        if check is not None:
+            check(layout)
+    elif gait is not None:
+        gaits = (get_gait(gait),)
+        cpg0 = gaits[0].cpg
+    else:
+        gaits, cpg0 = None, options.cpg
+    base = _base()
+    draw = _draw_course(layout, seed, replace(options, cpg=cpg0))
+    model = _compile(layout, draw)
+    if model.nsensordata != base.model.nsensordata or model.nq != base.model.nq:
+        raise RuntimeError("course model's sensors differ from the robot's (scene changed?)")
+    data = mujoco.MjData(model)
+    q = base.drop_qpos.copy()  # the thesis's start: dropped with the legs straight out
+    x, y = layout.start
+    q[0:3] = (x, y, DROP_HEIGHT)
+    h = layout.heading
+    q[3:7] = (np.cos(h / 2), 0.0, 0.0, np.sin(h / 2))
+    data.qpos[:] = q
+    noise = None
+    if options.sensor_noise > 0:
+        noise = _sensor_noise(layout.n_samples, options.sensor_noise, draw.sensor_seed)
+    return _Walk(layout, seed, options, gaits, cpg0, base, draw, model, data, noise)
+
+
+def _open_loop_inputs(w: _Walk):
+    """Initial state (nstate,), joint targets (n_steps, 18) and CPG outputs of an open walk."""
+    n = w.layout.n_samples
+    cpg = cpg_outputs(n, w.cpg0, warmup=w.draw.warmup)
+    cmd = tripod_commands(cpg, w.cpg0) if w.gaits is None else w.gaits[0].commands(cpg)
+    if w.draw.ctrl_noise is not None:
+        cmd = cmd + w.draw.ctrl_noise
+    ctrl = servo_targets(cmd[None], w.base)[0]
+    init = np.empty(mujoco.mj_stateSize(w.model, _STATE_SPEC))
+    mujoco.mj_getState(w.model, w.data, init, _STATE_SPEC)
+    return init, ctrl, cpg
+
+
+def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None, extras=None):
+    """The :class:`CourseRun` of a simulated walk (its physics steps' states and sensors)."""
+    n = w.layout.n_samples
+    n_steps = n * CONTROL_INTERVAL
+    rows = np.arange(CONTROL_INTERVAL - 1, n_steps, CONTROL_INTERVAL)
+    if values is None:
+        values, extras = _tick_values(w.base, w.layout, w.draw, sens[rows], w.noise)
+    model, base = w.model, w.base
+    nq, nv = model.nq, model.nv
+    qvel = state[:, 1 + nq : 1 + nq + nv][:, _leg_dofs(model)]
+    force = sens[:, base.extra_cols["actuator_force"]]
+    work = np.abs(force * qvel).sum(axis=1) * DT  # J per physics step
+    energy = work.reshape(n, CONTROL_INTERVAL).sum(axis=1)
+    finite = np.isfinite(force).all(axis=1) & np.isfinite(qvel).all(axis=1)
+    p = servo_power(np.where(finite[:, None], force, 0.0), np.where(finite[:, None], qvel, 0.0))
+    parts = np.stack([p[k] for k in ENERGY_PARTS], axis=1) * DT
+    electrical = parts.reshape(n, CONTROL_INTERVAL, len(ENERGY_PARTS)).sum(axis=1)
+    beyond = beyond_envelope(np.where(finite[:, None], force, 0.0),
+                             np.where(finite[:, None], qvel, 0.0))  # fmt: skip
+    beyond = beyond.reshape(n, CONTROL_INTERVAL * beyond.shape[1]).mean(axis=1)
+    trunk = extras["trunk_pos"].astype(float)
+    period = cpg_period(w.cpg0)
+    truth = w.layout.terrain_at(_smooth_path(trunk[:, :2], int(round(period))))
+    reason = 0
+    if not (np.isfinite(state).all() and np.isfinite(sens).all()):
+        reason = 1
+    elif np.abs(state[:, 0] - DT * np.arange(1, n_steps + 1)).max() > 1e-6:
+        reason = 2  # MuJoCo's instability warning resets the state: time stops advancing by dt
+    elif extras["trunk_zaxis"][:, 2].min() < 0.5:
+        reason = 3
+    elif (truth < 0).any():
+        reason = 4
+    return CourseRun(
+        layout=w.layout,
+        seed=w.seed,
+        values=values,
+        extras=extras,
+        cpg=cpg,
+        truth=truth,
+        time=(rows + 1) * DT,
+        reason=reason,
+        features=w.draw.features,
+        qpos=state[:, 1 : 1 + nq].copy() if keep_trajectory else None,
+        model=model if keep_trajectory else None,
+        energy=energy,
+        gait_index=gait_index,
+        gaits=tuple(g.name for g in w.gaits) if w.gaits else ("tripod",),
+        mass=base.mass,
+        electrical_parts=electrical,
+        beyond_envelope=beyond,
+    )
 
 
 def simulate_course(
@@ -176,7 +338,8 @@ def simulate_course(
     controller : GaitController, optional
         Chooses the gait tick by tick from what the robot senses (closed loop, stepped tick by
         tick: the same physics as the open loop; with a controller that never switches the walk
-        equals the open-loop walk of that gait).
+        equals the open-loop walk of that gait). A choice that is not an integer index into
+        its ``gaits`` raises ``ValueError``.
     keep_trajectory : bool
         Keep ``qpos`` and ``model`` (for recordings); False saves memory in large studies.
 
@@ -184,93 +347,65 @@ def simulate_course(
     -------
     CourseRun
     """
-    from ..robot.gaits import get_gait
-
-    if not isinstance(layout, CourseLayout):
-        raise TypeError(f"layout must be a CourseLayout, got {type(layout).__name__}")
-    if gait is not None and controller is not None:
-        raise ValueError("give a gait or a controller, not both")
-    seed = check_seed(seed)
-    options = options or RunOptions()
-    if controller is not None:
-        gaits = tuple(get_gait(g) for g in controller.gaits)
-        if not gaits or not 0 <= int(controller.initial) < len(gaits):
-            raise ValueError("the controller needs gaits and a valid initial gait index")
-        cpg0 = gaits[int(controller.initial)].cpg
-    elif gait is not None:
-        gaits = (get_gait(gait),)
-        cpg0 = gaits[0].cpg
-    else:
-        gaits, cpg0 = None, options.cpg
-    base = _base()
-    draw = _draw_course(layout, seed, replace(options, cpg=cpg0))
-    model = _compile(layout, draw)
-    if model.nsensordata != base.model.nsensordata or model.nq != base.model.nq:
-        raise RuntimeError("course model's sensors differ from the robot's (scene changed?)")
+    w = _prepare(layout, seed, options, gait, controller)
     n = layout.n_samples
-    data = mujoco.MjData(model)
-    q = base.drop_qpos.copy()  # the thesis's start: dropped with the legs straight out
-    x, y = layout.start
-    q[0:3] = (x, y, DROP_HEIGHT)
-    h = layout.heading
-    q[3:7] = (np.cos(h / 2), 0.0, 0.0, np.sin(h / 2))
-    data.qpos[:] = q
-    n_steps = n * CONTROL_INTERVAL
-    noise = None
-    if options.sensor_noise > 0:
-        noise = _sensor_noise(n, options.sensor_noise, draw.sensor_seed)
-    gait_index = np.zeros(n, dtype=np.int16)
     if controller is None:
-        cpg = cpg_outputs(n, cpg0, warmup=draw.warmup)
-        cmd = tripod_commands(cpg, cpg0) if gaits is None else gaits[0].commands(cpg)
-        if draw.ctrl_noise is not None:
-            cmd = cmd + draw.ctrl_noise
-        ctrl = servo_targets(cmd[None], base)
-        init = np.empty(mujoco.mj_stateSize(model, _STATE_SPEC))
-        mujoco.mj_getState(model, data, init, _STATE_SPEC)
-        state, sens = mj_rollout.rollout(model, data, init[None], ctrl, nstep=n_steps)
-        state, sens = state[0], sens[0]
-        rows = np.arange(CONTROL_INTERVAL - 1, n_steps, CONTROL_INTERVAL)
-        values, extras = _tick_values(base, layout, draw, sens[rows], noise)
-    else:
-        state, sens, values, extras, cpg, gait_index = _closed_loop(
-            model, data, base, gaits, controller, draw, n, noise, layout
+        init, ctrl, cpg = _open_loop_inputs(w)
+        state, sens = mj_rollout.rollout(
+            w.model, w.data, init[None], ctrl[None], nstep=n * CONTROL_INTERVAL
         )
-    nq, nv = model.nq, model.nv
-    qvel = state[:, 1 + nq : 1 + nq + nv][:, _leg_dofs(model)]
-    force = sens[:, base.extra_cols["actuator_force"]]
-    work = np.abs(force * qvel).sum(axis=1) * DT  # J per physics step
-    energy = work.reshape(n, CONTROL_INTERVAL).sum(axis=1)
-    trunk = extras["trunk_pos"].astype(float)
-    period = cpg_period(cpg0)
-    truth = layout.terrain_at(_smooth_path(trunk[:, :2], int(round(period))))
-    reason = 0
-    if not (np.isfinite(state).all() and np.isfinite(sens).all()):
-        reason = 1
-    elif np.abs(state[:, 0] - DT * np.arange(1, n_steps + 1)).max() > 1e-6:
-        reason = 2  # MuJoCo's instability warning resets the state: time stops advancing by dt
-    elif extras["trunk_zaxis"][:, 2].min() < 0.5:
-        reason = 3
-    elif (truth < 0).any():
-        reason = 4
-    rows = np.arange(CONTROL_INTERVAL - 1, n_steps, CONTROL_INTERVAL)
-    return CourseRun(
-        layout=layout,
-        seed=seed,
-        values=values,
-        extras=extras,
-        cpg=cpg,
-        truth=truth,
-        time=(rows + 1) * DT,
-        reason=reason,
-        features=draw.features,
-        qpos=state[:, 1 : 1 + nq].copy() if keep_trajectory else None,
-        model=model if keep_trajectory else None,
-        energy=energy,
-        gait_index=gait_index,
-        gaits=tuple(g.name for g in gaits) if gaits else ("tripod",),
-        mass=base.mass,
+        return _finish(w, state[0], sens[0], cpg, np.zeros(n, np.int16), keep_trajectory)
+    state, sens, values, extras, cpg, gait_index = _closed_loop(
+        w.model, w.data, w.base, w.gaits, controller, w.draw, n, w.noise, layout
     )
+    return _finish(w, state, sens, cpg, gait_index, keep_trajectory, values, extras)
+
+
+def simulate_courses(
+    layouts,
+    seeds,
+    options: RunOptions | None = None,
+    *,
+    gait=None,
+    n_threads: int | None = None,
+    keep_trajectory: bool = False,
+) -> list[CourseRun]:
+    """Open-loop walks of several layouts in one ``mujoco.rollout`` call.
+
+    Each walk equals :func:`simulate_course` ``(layouts[i], seeds[i], options, gait=gait)``
+    byte for byte, whatever ``n_threads`` (default ``$THESIS_SIM_THREADS``, else the CPU
+    count). The layouts must compile to models of the same sizes (e.g. patches of the same
+    shape) and have the same duration.
+    """
+    layouts = list(layouts)
+    seeds = list(seeds)
+    if len(layouts) != len(seeds) or not layouts:
+        raise ValueError(
+            f"layouts and seeds must be non-empty and of equal length, got {len(layouts)} "
+            f"layouts and {len(seeds)} seeds"
+        )
+    walks = [_prepare(lay, s, options, gait, None) for lay, s in zip(layouts, seeds, strict=True)]
+    n = {lay.n_samples for lay in layouts}
+    if len(n) != 1:
+        raise ValueError(f"the layouts must have one duration, got {sorted(n)} ticks")
+    n = n.pop()
+    inputs = [_open_loop_inputs(w) for w in walks]
+    nthread = min(_n_threads(n_threads), len(walks))
+    datas = [mujoco.MjData(walks[0].model) for _ in range(nthread)]
+    try:
+        state, sens = mj_rollout.rollout(
+            [w.model for w in walks],
+            datas,
+            np.stack([i[0] for i in inputs]),
+            np.stack([i[1] for i in inputs]),
+            nstep=n * CONTROL_INTERVAL,
+        )
+    except ValueError as err:
+        raise ValueError(f"simulate_courses: the layouts' models differ in size ({err})") from err
+    return [
+        _finish(w, state[i], sens[i], inp[2], np.zeros(n, np.int16), keep_trajectory)
+        for i, (w, inp) in enumerate(zip(walks, inputs, strict=True))
+    ]
 
 
 def _sensor_noise(n: int, std: float, seed: int) -> np.ndarray:
@@ -335,7 +470,11 @@ def _closed_loop(model, data, base, gaits, controller, draw, n, noise, layout):
         for key, a in ex.items():
             extras[key][k] = a[0]
         phase = float(np.arctan2(o[1], o[0]))
-        g = int(controller.choose(k, values[k], {key: a[k] for key, a in extras.items()}, phase))
-        if not 0 <= g < len(gaits):
-            raise ValueError(f"controller chose gait {g}; it has {len(gaits)}")
+        g = controller.choose(k, values[k], {key: a[k] for key, a in extras.items()}, phase)
+        if isinstance(g, bool) or not isinstance(g, int | np.integer) or not 0 <= g < len(gaits):
+            raise ValueError(
+                f"controller {type(controller).__name__} chose gait {g!r} at tick {k}: expected "
+                f"an integer index in [0, {len(gaits)}) into its gaits {tuple(x.name for x in gaits)}"
+            )
+        g = int(g)
     return state, sens, values, extras, cpg_out, gait_index
