@@ -1,20 +1,27 @@
-"""Benchmark the gait choice: switching on detection against an oracle and the fixed tripod.
+"""Benchmark the gait choice: switching on the filtered classifier against the oracle, the best
+single fixed gait and the default tripod, on fresh missions.
 
-Reads (or computes, and stores) notebook 12's cost table and per-gait classifiers at the given
-scale (default full), then walks fresh seeded 4-patch courses, seeds ``GAIT_COURSE_SEED + 1000
-(bench seed + 1) + i`` with the bench seed from ``$THESIS_BENCH_SEED`` (default 0), each with
-the same ground, noise and start for the three controllers:
+Reads (or computes, and stores) notebook 12's study at the given scale (default full: the gait
+search, the candidates' long walks, the best gait of each terrain, the best single fixed gait),
+trains each gait's online classifier, then walks fresh seeded missions (4-patch courses within
+their time budget; seeds ``BENCH_SEED + 1000 (bench seed + 1) + i``, the bench seed from
+``$THESIS_BENCH_SEED``, default 0; never stored), each with the same ground, noise and start for
+the four controllers:
 
-- ``switching``: the online classifier of the gait being walked detects the terrain; after 5
-  equal predictions in a row the controller switches to that terrain's best gait;
-- ``oracle``: the best gait of the true terrain under the trunk, at once;
-- ``fixed``: the default tripod (Table 4.2) throughout;
-- ``fixed_best`` (printed beside, not a target): the one gait cheapest over all terrains.
+- ``switching``: the online classifier of the gait being walked, filtered (``TerrainFilter``),
+  the believed terrain's gait after the minimum dwell;
+- ``oracle``: the true terrain's gait at once;
+- ``best fixed``: the one gait of lowest mean cost over the terrains, throughout;
+- ``default tripod``: Table 4.2's gait throughout.
 
-Targets: the switching controller's mean cost of transport within 5 % of the oracle's and below
-the fixed gait's. Prints per-controller means +- std and, as its last line,
-``gait choice: switching CoT N.NNN, oracle N.NNN, fixed N.NNN``; exits 1 when a target is
-missed. About 2-4 min with notebook 12's store filled (``--courses`` sets the number, 8).
+The unit of every cost is kJ of electrical energy (the servo model of ``thesislib.robot.servo``)
+per delivered metre: all missions' energy over the metres of the finished ones (a fall fails a
+mission: its energy is spent, its distance is not delivered). Targets (issue 24): at least 3
+gaits each clearly best on 2 terrains or more, the oracle >= 10 % below the best fixed gait,
+switching keeping >= 80 % of that gain, switching falling no more often than the best fixed
+gait. Prints the costs with 95 % intervals and, as its last line, ``gait choice: switching
+N.NNN, oracle N.NNN, best fixed N.NNN (NAME), default tripod N.NNN, distinct best gaits K,
+falls switching N/M best fixed N/M``; exits 1 when a target is missed.
 """
 
 from __future__ import annotations
@@ -23,8 +30,8 @@ import argparse
 import os
 import time
 
-from thesislib.experiments.gait import choice as gc
-from thesislib.experiments.online import classifier as online
+from thesislib.experiments.gait import budget as gb
+from thesislib.experiments.gait import choice, mission
 from thesislib.experiments.online.data import online_budget
 
 PATCHES = 4
@@ -32,52 +39,60 @@ PATCHES = 4
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--scale", default="full", help="scale of the cost table and classifiers")
-    parser.add_argument("--courses", type=int, default=8, help="fresh courses (8)")
+    parser.add_argument("--scale", default="full", help="scale of the study (full)")
+    parser.add_argument("--courses", type=int, default=16, help="fresh missions (16)")
     args = parser.parse_args(argv)
-    seed = int(os.environ.get("THESIS_BENCH_SEED", "0") or 0)
-    if seed < 0 or args.courses < 1:
-        raise SystemExit("THESIS_BENCH_SEED must be >= 0 and --courses >= 1")
+    raw = os.environ.get("THESIS_BENCH_SEED", "0").strip() or "0"
+    if not raw.isdigit() or args.courses < 1:
+        raise SystemExit(f"THESIS_BENCH_SEED must be an integer >= 0 (got {raw!r}) and "
+                         f"--courses >= 1 (got {args.courses})")  # fmt: skip
+    seed = int(raw)
     t0 = time.perf_counter()
-    budget = gc.gait_budget(args.scale)
-    best = gc.best_gaits(gc.gait_costs(budget, progress=True))  # cached by notebook 12
-    table = best.best_gait.to_dict()
-    classifiers = {}
-    for g in [gc.DEFAULT_GAIT] + sorted(set(table.values()) - {gc.DEFAULT_GAIT}):
-        classifiers[g], _ = online.fit_online(gc.gait_walks(g, budget), online_budget(args.scale))
-    print(
-        f"best gaits ({budget.name}): {best.best_gait.value_counts().to_dict()}; classifiers "
-        + ", ".join(f"{g} {c.info['test_accuracy']:.3f}" for g, c in classifiers.items())
-        + f"; {time.perf_counter() - t0:.0f} s"
-    )
+    budget = gb.gait_budget(args.scale)
+    study = choice.gait_study(budget, progress=True)  # cached by notebook 12
+    classifiers, info = choice.fit_classifiers(study, online_budget(args.scale))
+    k, wins = study.distinct
+    print(f"study ({budget.name}): candidates {list(study.gaits)}; best per terrain "
+          f"{study.best.best_gait.value_counts().to_dict()}; best fixed {study.best_fixed}; "
+          f"distinct best gaits {k} {wins}; classifier test accuracy "
+          + ", ".join(f"{g} {a:.3f}" for g, a in info.test_accuracy.items())
+          + f"; {time.perf_counter() - t0:.0f} s")  # fmt: skip
     t1 = time.perf_counter()
-    costs = gc.gait_costs(budget)
-    overall = gc.overall_best_gait(costs)
-    res, _ = gc.compare_controllers(
-        table, classifiers, args.courses, PATCHES,
-        seed=gc.GAIT_COURSE_SEED + 1000 * (seed + 1), fixed_best=overall,
+    res = mission.run_missions(
+        study.table_gaits, study.fixed_gait, classifiers, args.courses, PATCHES,
+        gb.BENCH_SEED + 1000 * (seed + 1), budget.terrains, progress=True, cache=False,
     )  # fmt: skip
-    agg = res.groupby("controller").cot.agg(["mean", "std"])
-    per = res.pivot_table(index="course", columns="controller", values="cot")
-    ratio = per["switching"] / per["oracle"] - 1
-    print(
-        f"{args.courses} fresh courses (bench seed {seed}), {time.perf_counter() - t1:.0f} s; "
-        f"falls {res.groupby('controller').fell.sum().to_dict()}, mean switches "
-        f"{res[res.controller == 'switching'].switches.mean():.1f}"
+    costs = mission.mission_costs(res)
+    print(f"{args.courses} fresh missions of {PATCHES} patches (bench seed {seed}), "
+          f"{time.perf_counter() - t1:.0f} s; unit: kJ of electrical energy per delivered "
+          "metre, 95 % bootstrap intervals over the missions")  # fmt: skip
+    label = {"best_fixed": f"best fixed ({study.best_fixed})", "default": "default tripod"}
+    for name, r in costs.iterrows():
+        print(f"  {label.get(name, name)}: {r.cost:.3f} [{r.cost_lo:.3f}, {r.cost_hi:.3f}], "
+              f"finished {r.finished}/{r.missions}, falls {r.falls}, mean switches "
+              f"{r.switches:.1f}, speed {r.speed:.3f} m/s")  # fmt: skip
+    sw, orc, fx, df = (
+        costs.loc[c, "cost"] for c in ("switching", "oracle", "best_fixed", "default")
     )
-    for name in ("switching", "oracle", "fixed", "fixed_best"):
-        label = f"{name} ({overall})" if name == "fixed_best" else name
-        print(f"  {label}: CoT {agg.loc[name, 'mean']:.3f} +- {agg.loc[name, 'std']:.3f}")
-    print(f"  switching vs oracle per course: {ratio.mean():+.3f} +- {ratio.std():.3f}")
-    sw, orc, fx = (agg.loc[k, "mean"] for k in ("switching", "oracle", "fixed"))
+    gain = 1 - orc / fx
+    kept = (fx - sw) / (fx - orc) if fx > orc else float("nan")
+    print(f"  oracle vs best fixed: {100 * gain:+.1f} %; switching keeps {kept:.2f} of it")
+    fs, fb = (int(costs.loc[c, "falls"]) for c in ("switching", "best_fixed"))
+    n = int(costs.loc["switching", "missions"])
     missed = []
-    if sw > 1.05 * orc:
-        missed.append("within 5 % of the oracle")
-    if not sw < fx:
-        missed.append("below the fixed gait")
+    if k < 3:
+        missed.append(f"distinct best gaits {k} < 3")
+    if not gain >= 0.10:
+        missed.append("oracle >= 10 % below the best fixed gait")
+    if not kept >= 0.8:
+        missed.append("switching keeps >= 80 % of the oracle's gain")
+    if fs > fb:
+        missed.append("switching falls no more often than the best fixed gait")
     if missed:
-        print("missed target(s): " + ", ".join(missed))
-    print(f"gait choice: switching CoT {sw:.3f}, oracle {orc:.3f}, fixed {fx:.3f}")
+        print("missed target(s): " + "; ".join(missed))
+    print(f"gait choice: switching {sw:.3f}, oracle {orc:.3f}, best fixed {fx:.3f} "
+          f"({study.best_fixed}), default tripod {df:.3f}, distinct best gaits {k}, falls "
+          f"switching {fs}/{n} best fixed {fb}/{n}")  # fmt: skip
     return 1 if missed else 0
 
 

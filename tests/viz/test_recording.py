@@ -493,3 +493,14 @@ def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
         record_crossing(
             simulate_course(layout, 2, REALISTIC_OPTIONS, keep_trajectory=False), clf, path
         )
+    # a switching walk's recording: the belief given, and the power the servos draw
+    belief = np.full((len(run.truth), 14), 1 / 14)
+    power = {"copper": run.electrical_parts[:, 0] / 0.1, "total": run.electrical / 0.1}
+    path = record_crossing(run, None, tmp_path / "switching.rrd", probs=belief,
+                           probs_label="belief", power=power)  # fmt: skip
+    rec = read_rrd(path)
+    np.testing.assert_allclose(_scalar(rec["/power/total"]), power["total"], rtol=1e-6)
+    names = [v["name"] for v in _views(read_blueprint(path)).values()]
+    assert any("belief" in n for n in names) and any("power" in n and "(W)" in n for n in names)
+    with pytest.raises(ValueError, match=r"power\['total'\] must have shape"):
+        record_crossing(run, None, path, probs=belief, power={"total": power["total"][:-1]})

@@ -48,6 +48,7 @@ __all__ = [
     "terraced_field",
     "load_model",
     "model_hash",
+    "robot_mass",
 ]
 
 #: Extra channels (name -> number of columns), recorded beside the 24 thesis sensors.
@@ -95,6 +96,11 @@ def load_model(path: str | Path = AMOS2_SCENE) -> mujoco.MjModel:
         return mujoco.MjModel.from_xml_path(str(path))
     except ValueError as err:
         raise ValueError(f"failed to compile MuJoCo model {path}: {err}") from err
+
+
+def robot_mass() -> float:
+    """AMOS II's total mass in the compiled scene (kg; 6.70, the robot's README)."""
+    return _base().mass
 
 
 @functools.cache

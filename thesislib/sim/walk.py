@@ -95,6 +95,9 @@ class CourseRun:
         Electrical energy the 18 servos draw in each tick (J), by :data:`ENERGY_PARTS`: copper
         loss, mechanical power drawn, idle (:func:`~thesislib.robot.servo.servo_power` of every
         physics step's torques and joint speeds, with :data:`~thesislib.robot.servo.SERVO`).
+    sound_ticks : int
+        Ticks before the simulation first broke down (a non-finite or reset state; the walk's
+        length when it never did): nothing after it is physics.
     beyond_envelope : ndarray, shape (n_samples,)
         Share of the tick's joint-steps whose torque and speed lie beyond the datasheet servo's
         torque-speed line (:func:`~thesislib.robot.servo.beyond_envelope`).
@@ -122,6 +125,7 @@ class CourseRun:
     mass: float = float("nan")
     electrical_parts: np.ndarray = field(repr=False, default=None)
     beyond_envelope: np.ndarray = field(repr=False, default=None)
+    sound_ticks: int = -1
 
     @property
     def electrical(self) -> np.ndarray:
@@ -282,11 +286,16 @@ def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None
     trunk = extras["trunk_pos"].astype(float)
     period = cpg_period(w.cpg0)
     truth = w.layout.terrain_at(_smooth_path(trunk[:, :2], int(round(period))))
+    bad = ~(np.isfinite(state).all(axis=1) & np.isfinite(sens).all(axis=1))
+    # MuJoCo's instability warning resets the state: time stops advancing by dt
+    reset = np.abs(state[:, 0] - DT * np.arange(1, n_steps + 1)) > 1e-6
+    broken = np.flatnonzero(bad | reset)
+    sound = int(broken[0]) // CONTROL_INTERVAL if len(broken) else n
     reason = 0
-    if not (np.isfinite(state).all() and np.isfinite(sens).all()):
+    if bad.any():
         reason = 1
-    elif np.abs(state[:, 0] - DT * np.arange(1, n_steps + 1)).max() > 1e-6:
-        reason = 2  # MuJoCo's instability warning resets the state: time stops advancing by dt
+    elif reset.any():
+        reason = 2
     elif extras["trunk_zaxis"][:, 2].min() < 0.5:
         reason = 3
     elif (truth < 0).any():
@@ -309,6 +318,7 @@ def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None
         mass=base.mass,
         electrical_parts=electrical,
         beyond_envelope=beyond,
+        sound_ticks=sound,
     )
 
 
@@ -372,10 +382,11 @@ def simulate_courses(
 ) -> list[CourseRun]:
     """Open-loop walks of several layouts in one ``mujoco.rollout`` call.
 
-    Each walk equals :func:`simulate_course` ``(layouts[i], seeds[i], options, gait=gait)``
+    Each walk equals :func:`simulate_course` ``(layouts[i], seeds[i], options, gait=gaits[i])``
     byte for byte, whatever ``n_threads`` (default ``$THESIS_SIM_THREADS``, else the CPU
-    count). The layouts must compile to models of the same sizes (e.g. patches of the same
-    shape) and have the same duration.
+    count). ``gait`` is one gait for every walk or a sequence of one per layout. The layouts
+    must compile to models of the same sizes (e.g. patches of the same shape) and have the same
+    duration.
     """
     layouts = list(layouts)
     seeds = list(seeds)
@@ -384,7 +395,15 @@ def simulate_courses(
             f"layouts and seeds must be non-empty and of equal length, got {len(layouts)} "
             f"layouts and {len(seeds)} seeds"
         )
-    walks = [_prepare(lay, s, options, gait, None) for lay, s in zip(layouts, seeds, strict=True)]
+    if isinstance(gait, list | tuple):
+        if len(gait) != len(layouts):
+            raise ValueError(f"give one gait per layout: {len(gait)} gaits, {len(layouts)} layouts")
+        gaits = list(gait)
+    else:
+        gaits = [gait] * len(layouts)
+    walks = [
+        _prepare(lay, s, options, g, None) for lay, s, g in zip(layouts, seeds, gaits, strict=True)
+    ]
     n = {lay.n_samples for lay in layouts}
     if len(n) != 1:
         raise ValueError(f"the layouts must have one duration, got {sorted(n)} ticks")

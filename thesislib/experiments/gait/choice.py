@@ -1,434 +1,168 @@
 """Choosing the gait by terrain (beyond the thesis; section 4.2.3's reason to classify at all).
 
-- :data:`GAIT_BUDGETS` / :func:`gait_budget`: every count of the gait study per scale.
-- :func:`gait_costs`: cost of transport, speed, falls and foot slip of every gait of
-  :data:`~thesislib.robot.gaits.GAITS` on every terrain (single-terrain walks, seeded, cached);
-  :func:`best_gaits`: the best gait per terrain and its margin over the default tripod.
-- :func:`gait_walks`: realistic single-terrain walks of one gait, as training data of that
-  gait's online classifier (:func:`~thesislib.experiments.online.classifier.fit_online`).
-- Controllers (:class:`~thesislib.sim.walk.GaitController`): :class:`SwitchingController`
-  switches to the best gait for the terrain its classifier detects (the classifier of the gait
-  it walks), :class:`OracleController` to the best gait of the true terrain under the trunk.
-- :func:`compare_controllers`: switching, oracle and the fixed default tripod on seeded courses.
+The study, stage by stage (every walk cached in the store; notebook 12 and ``bench/gait.py``):
+
+1. :func:`~.search.search`: the CPG's gait parameters searched per terrain on the mission cost
+   (electrical energy per delivered metre, :mod:`thesislib.robot.servo`);
+2. :func:`~.search.candidates`: the gaits to walk long (the default tripod, the best single gait,
+   the gaits that lower the per-terrain choice's cost most);
+3. :func:`long_walks`: every candidate on every terrain, ``budget.seeds`` walks of
+   ``budget.duration`` s each (>= 10 x 60 s at full scale), summarised with 95 % intervals
+   (:func:`~.stats.summarise`): the best gait of each terrain (:func:`~.stats.best_per_terrain`),
+   the best single fixed gait (lowest mean cost over the terrains: a mixed course spends about
+   equal distance on each), and the walks cut into pieces as each gait's classifier's training
+   runs;
+4. :func:`fit_classifiers`: one online classifier per gait of the table
+   (:func:`~thesislib.experiments.online.classifier.fit_online`);
+5. :func:`~.mission.run_missions`: the switching controller on the filtered classifier, the
+   oracle, the best fixed gait and the default tripod on the same seeded missions.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
 
-from ... import store
-from ...config import data_dir, get_scale
-from ...robot.gaits import GAITS, get_gait
-from ...sim import REALISTIC_OPTIONS, RunOptions, model_hash
-from ...sim.course import CourseLayout, Patch, strip_course
-from ...sim.walk import GaitController, simulate_course
+from ...robot.gaits import Gait
+from ...sim.model import robot_mass
 from ...terrains import TERRAIN_NAMES
-from ..online.data import (
-    EXTRA_NOISE_SCALE,
-    RealisticRuns,
-    channels,
-    noised_extras,
-    runs_entry,
-    runs_from_entry,
-)
+from ..online.data import RealisticRuns
+from .budget import DEFAULT_GAIT, LONG_SEED, GaitBudget
+from .search import SearchResult, candidates, search
+from .stats import best_per_terrain, distinct_best, summarise
+from .walks import walk_batch
 
-__all__ = [
-    "GaitBudget",
-    "GAIT_BUDGETS",
-    "gait_budget",
-    "DEFAULT_GAIT",
-    "COST_SEED",
-    "WALK_SEED",
-    "GAIT_COURSE_SEED",
-    "walk_layout",
-    "gait_costs",
-    "best_gaits",
-    "gait_walks",
-    "SwitchingController",
-    "OracleController",
-    "compare_controllers",
-    "overall_best_gait",
-]
-
-_VERSION = 1
-DEFAULT_GAIT = "tripod"
-COST_SEED = 20_000  # walks of the cost study
-WALK_SEED = 30_000  # training walks of the per-gait classifiers
-GAIT_COURSE_SEED = 60_000  # courses of the controller comparison
+__all__ = ["GaitStudy", "long_walks", "gait_study", "fit_classifiers", "best_fixed_gait"]
 
 
-@dataclass(frozen=True)
-class GaitBudget:
-    """Every count of the gait study at one scale.
+@dataclass
+class GaitStudy:
+    """Everything :func:`gait_study` measured.
 
     Attributes
     ----------
-    name : str
-    cost_seeds : int
-        Walks per terrain and gait in the cost study.
-    cost_duration : float
-        Seconds per cost walk (the first 2 s, the start, are not counted).
-    train_walks : int
-        Training walks per terrain for each gait's classifier.
-    train_duration : float
-        Seconds per training walk.
-    courses : int
-        Seeded multi-patch courses of the controller comparison.
-    course_patches : int
+    budget : GaitBudget
+    search : SearchResult
+    gaits : dict of str -> Gait
+        The candidate gaits walked long, by name.
+    walks : DataFrame
+        One row per long walk (:data:`~.walks.METRICS`).
+    summary : DataFrame
+        One row per terrain and candidate gait (:func:`~.stats.summarise`).
+    best : DataFrame
+        Per terrain, the cheapest candidate and the runner-up (:func:`~.stats.best_per_terrain`).
+    table : dict of str -> str
+        Terrain -> its cheapest gait: what the oracle and the switching controller walk.
+    best_fixed : str
+        The candidate of lowest mean cost over the terrains.
+    distinct : tuple of (int, dict)
+        :func:`~.stats.distinct_best`.
+    training : dict of str -> RealisticRuns
+        Each candidate's long walks in pieces (its classifier's training runs).
     """
 
-    name: str
-    cost_seeds: int
-    cost_duration: float
-    train_walks: int
-    train_duration: float
-    courses: int
-    course_patches: int
+    budget: GaitBudget
+    search: SearchResult = field(repr=False)
+    gaits: dict = field(repr=False)
+    walks: pd.DataFrame = field(repr=False)
+    summary: pd.DataFrame = field(repr=False)
+    best: pd.DataFrame
+    table: dict
+    best_fixed: str
+    distinct: tuple
+    training: dict = field(repr=False)
+
+    @property
+    def table_gaits(self) -> dict:
+        """:attr:`table` with the :class:`~thesislib.robot.gaits.Gait` objects."""
+        return {t: self.gaits[g] for t, g in self.table.items()}
+
+    @property
+    def fixed_gait(self) -> Gait:
+        """The :class:`~thesislib.robot.gaits.Gait` of :attr:`best_fixed`."""
+        return self.gaits[self.best_fixed]
 
 
-GAIT_BUDGETS: dict[str, GaitBudget] = {
-    "quick": GaitBudget("quick", 1, 5.0, 8, 6.0, 2, 2),
-    "full": GaitBudget("full", 4, 20.0, 40, 14.0, 12, 4),
-}
-
-
-def gait_budget(scale=None) -> GaitBudget:
-    """The :class:`GaitBudget` of ``scale`` (a name or a Scale; default ``$SCALE``)."""
-    name = getattr(scale, "name", scale)
-    return GAIT_BUDGETS[get_scale(name).name]
-
-
-def walk_layout(terrain: str, duration: float, heading: float = 0.0) -> CourseLayout:
-    """One square terrain patch, the start at its centre, large enough for ``duration`` s at
-    the fastest gait in any direction."""
-    from ...sim.course import FOOTPRINT_RADIUS, MAX_SPEED
-
-    reach = MAX_SPEED * duration + FOOTPRINT_RADIUS + 0.1
-    return CourseLayout(
-        (Patch(terrain, -reach, reach, -reach, reach),),
-        (0.0, 0.0),
-        heading,
-        duration,
+def _concat(runs: list[RealisticRuns]) -> RealisticRuns:
+    return replace(
+        runs[0],
+        values=np.concatenate([r.values for r in runs]),
+        extras={k: np.concatenate([r.extras[k] for r in runs]) for k in runs[0].extras},
+        phase=np.concatenate([r.phase for r in runs]),
+        y=np.concatenate([r.y for r in runs]),
+        run_seed=np.concatenate([r.run_seed for r in runs]),
+        config={"walks": [r.config for r in runs]},
     )
 
 
-def _slip(run) -> float:
-    """Mean horizontal speed (m/s) of feet that touch the ground at two consecutive ticks."""
-    feet = run.extras["foot_pos"].reshape(len(run.values), 6, 3)[:, :, :2].astype(float)
-    depth = run.extras["foot_depth"] > 0
-    both = depth[1:] & depth[:-1]
-    v = np.linalg.norm(np.diff(feet, axis=0), axis=2) / 0.1
-    return float(v[both].mean()) if both.any() else float("nan")
-
-
-_SKIP = 20  # ticks of the start not counted (the robot settles from its start pose)
-
-
-def gait_costs(
-    budget: GaitBudget,
-    gaits=tuple(GAITS),
-    terrains=TERRAIN_NAMES,
-    options: RunOptions = REALISTIC_OPTIONS,
-    *,
-    progress: bool = False,
-    refresh: bool = False,
-) -> pd.DataFrame:
-    """Cost of transport of every gait on every terrain, one row per walk (cached).
-
-    Columns: ``terrain, gait, seed, cot`` (mechanical, after the first 2 s), ``speed`` (m/s),
-    ``fell`` (the walk flipped or became unstable), ``slip`` (m/s, :func:`_slip`).
-    """
-    gaits = tuple(get_gait(g).name for g in gaits)
-    cfg = {
-        "budget": asdict(budget),
-        "gaits": [asdict(GAITS[g]) for g in gaits],
-        "terrains": list(terrains),
-        "options": asdict(options),
-        "model": model_hash(),
-    }
-    return store.cached(
-        data_dir() / "gait",
-        "gait_costs",
-        stage="gait_costs",
-        version=_VERSION,
-        config=cfg,
-        compute=lambda: _costs(budget, gaits, terrains, options, progress),
-        encode=lambda df: store.Entry(arrays={}, meta={"records": df.to_dict(orient="records")}),
-        decode=lambda e: pd.DataFrame.from_records(e.meta["records"]),
-        refresh=refresh,
-    )
-
-
-def _costs(budget, gaits, terrains, options, progress) -> pd.DataFrame:
-    jobs = [(t, g, s) for t in terrains for g in gaits for s in range(budget.cost_seeds)]
+def long_walks(
+    gaits: list[Gait], budget: GaitBudget, *, progress: bool = False
+) -> tuple[pd.DataFrame, dict]:
+    """Every gait on every terrain of the budget: ``budget.seeds`` walks of ``budget.duration``
+    s (seeds ``LONG_SEED + 1000 x terrain index + walk``, the same for every gait). Returns the
+    per-walk metrics and, per gait name, the walks in pieces of ``budget.piece`` s."""
+    jobs = [(g, t) for g in gaits for t in budget.terrains]
     if progress:
         from tqdm.auto import tqdm
 
-        jobs = tqdm(jobs, desc="gait costs", unit="walk")
-    rows = []
-    for terrain, g, s in jobs:
-        seed = COST_SEED + 100 * TERRAIN_NAMES.index(terrain) + s
-        run = simulate_course(
-            walk_layout(terrain, budget.cost_duration), seed, options, gait=g,
-            keep_trajectory=False,
-        )  # fmt: skip
-        p = run.extras["trunk_pos"][:, :2].astype(float)
-        dur = (len(p) - 1 - _SKIP) * 0.1
-        fell = run.reason in (1, 2, 3)
-        rows.append(
-            {
-                "terrain": terrain,
-                "gait": g,
-                "seed": s,
-                "cot": np.nan if fell else run.cost_of_transport(slice(_SKIP, None)),
-                "speed": np.nan if fell else float(np.hypot(*(p[-1] - p[_SKIP]))) / dur,
-                "fell": bool(fell),
-                "slip": np.nan if fell else _slip(run),
-            }
-        )
-    return pd.DataFrame(rows)
+        jobs = tqdm(jobs, desc="long walks", unit="terrain x gait")
+    frames, pieces = [], {g.name: [] for g in gaits}
+    for g, t in jobs:
+        seeds = [LONG_SEED + 1000 * TERRAIN_NAMES.index(t) + i for i in range(budget.seeds)]
+        b = walk_batch(g, t, seeds, budget.duration, piece=budget.piece)
+        frames.append(b.metrics)
+        pieces[g.name].append(b.runs)
+    return pd.concat(frames, ignore_index=True), {g: _concat(r) for g, r in pieces.items()}
 
 
-def best_gaits(costs: pd.DataFrame, default: str = DEFAULT_GAIT) -> pd.DataFrame:
-    """Per terrain: the gait of lowest mean cost of transport (gaits that fell on that terrain
-    are excluded), its CoT mean and std, the default gait's, and the margin
-    ``1 - best / default``."""
-    rows = []
-    for terrain, d in costs.groupby("terrain", sort=False):
-        fell = d.groupby("gait").fell.any()
-        stats = d[~d.gait.map(fell)].groupby("gait").cot.agg(["mean", "std"])
-        best = stats["mean"].idxmin()
-        ref = d[d.gait == default].cot.agg(["mean", "std"])
-        rows.append(
-            {
-                "terrain": terrain,
-                "best_gait": best,
-                "best_cot": stats.loc[best, "mean"],
-                "best_cot_std": stats.loc[best, "std"],
-                "default_cot": ref["mean"],
-                "default_cot_std": ref["std"],
-                "margin": 1.0 - stats.loc[best, "mean"] / ref["mean"],
-            }
-        )
-    return pd.DataFrame(rows).set_index("terrain")
+def best_fixed_gait(summary: pd.DataFrame) -> str:
+    """The gait of lowest mean cost over the terrains (a gait that ever failed everywhere on a
+    terrain has an infinite mean): the best a robot that cannot tell terrains apart can do."""
+    mean = summary.pivot_table(index="gait", columns="terrain", values="cost").mean(axis=1)
+    return str(mean.idxmin())
 
 
-def gait_walks(
-    gait,
-    budget: GaitBudget,
-    terrains=TERRAIN_NAMES,
-    options: RunOptions = REALISTIC_OPTIONS,
-    *,
-    progress: bool = False,
-    refresh: bool = False,
-) -> RealisticRuns:
-    """Realistic single-terrain walks of ``gait`` as :class:`~thesislib.experiments.online.data.RealisticRuns`
-    (values, noised extras, CPG phase per tick), cached: training data of its classifier."""
-    g = get_gait(gait)
-    cfg = {
-        "gait": asdict(g),
-        "walks": budget.train_walks,
-        "duration": budget.train_duration,
-        "terrains": list(terrains),
-        "options": asdict(options),
-        "model": model_hash(),
-        "extra_noise": EXTRA_NOISE_SCALE,
-    }
-
-    def compute():
-        vals, ex, ph, ys, seeds = [], {k: [] for k in EXTRA_NOISE_SCALE}, [], [], []
-        jobs = [(t, w) for t in terrains for w in range(budget.train_walks)]
-        if progress:
-            from tqdm.auto import tqdm
-
-            jobs = tqdm(jobs, desc=f"walks {g.name}", unit="walk")
-        for terrain, w in jobs:
-            seed = WALK_SEED + 1000 * TERRAIN_NAMES.index(terrain) + w
-            rng = np.random.default_rng([seed, 3])
-            layout = walk_layout(terrain, budget.train_duration, float(rng.uniform(-np.pi, np.pi)))
-            run = simulate_course(layout, seed, options, gait=g, keep_trajectory=False)
-            if run.reason != 0:
-                continue
-            vals.append(run.values)
-            for k, x in noised_extras(run.extras, seed, options.sensor_noise).items():
-                ex[k].append(x)
-            ph.append(run.phase)
-            ys.append(TERRAIN_NAMES.index(terrain))
-            seeds.append(seed)
-        return RealisticRuns(
-            values=np.stack(vals),
-            extras={k: np.stack(v) for k, v in ex.items()},
-            phase=np.stack(ph),
-            y=np.array(ys),
-            run_seed=np.array(seeds, dtype=np.uint64),
-            options=options,
-            config=cfg,
-        )
-
-    return store.cached(
-        data_dir() / "gait",
-        f"walks_{g.name}",
-        stage="gait_walks",
-        version=_VERSION,
-        config=cfg,
-        compute=compute,
-        encode=runs_entry,
-        decode=lambda e: runs_from_entry(e, options, cfg),
-        refresh=refresh,
+def gait_study(budget: GaitBudget, *, progress: bool = False) -> GaitStudy:
+    """Stages 1-3 of the module docstring (cached)."""
+    found = search(budget, progress=progress)
+    names = candidates(found, budget)
+    gaits = {n: found.gaits[n] for n in names}
+    walks, training = long_walks(list(gaits.values()), budget, progress=progress)
+    summary = summarise(walks, robot_mass())
+    best = best_per_terrain(summary, DEFAULT_GAIT)
+    return GaitStudy(
+        budget=budget,
+        search=found,
+        gaits=gaits,
+        walks=walks,
+        summary=summary,
+        best=best,
+        table=best.best_gait.to_dict(),
+        best_fixed=best_fixed_gait(summary),
+        distinct=distinct_best(summary),
+        training=training,
     )
 
 
-class SwitchingController(GaitController):
-    """Switch to the best gait of the terrain the online classifier detects.
+def fit_classifiers(study: GaitStudy, online_budget, gaits=None) -> tuple[dict, pd.DataFrame]:
+    """One online classifier per gait (default: the table's gaits, the default tripod and the
+    best fixed gait), trained on that gait's long walks in pieces
+    (:func:`~thesislib.experiments.online.classifier.fit_online`, deterministic). Returns
+    ``{gait name: OnlineClassifier}`` and a table of their accuracies.
 
-    Parameters
-    ----------
-    table : dict
-        Terrain name -> gait name (e.g. :func:`best_gaits`' ``best_gait``).
-    classifiers : dict
-        Gait name -> :class:`~thesislib.experiments.online.classifier.OnlineClassifier` trained on that
-        gait's walks (:func:`gait_walks`); every gait of ``table`` needs one.
-    confirm : int
-        Ticks the same terrain must be predicted in a row before a switch.
-    default : str
-        The gait the walk starts with.
-
-    After a switch the new gait's classifier starts with an empty window: the next decision
-    comes once its window is full (:attr:`~OnlineClassifier.window` ticks). ``outputs`` holds
-    the normalised outputs of every tick of the last walk (NaN while a window fills), ``log``
-    its switches ``(tick, detected terrain, new gait)``.
+    The pieces of one walk are separate runs to the train / validation / test split, so a
+    walk's pieces can fall on both sides: the test accuracy here is somewhat optimistic; the
+    missions' walks are fresh.
     """
+    from ..online.classifier import fit_online
 
-    def __init__(self, table: dict, classifiers: dict, confirm: int = 5, default=DEFAULT_GAIT):
-        names = [default] + sorted(set(table.values()) - {default})
-        missing = [g for g in names if g not in classifiers]
-        if missing:
-            raise ValueError(f"no classifier for gait(s) {missing}")
-        unknown = [t for t in table if t not in TERRAIN_NAMES]
-        if unknown:
-            raise ValueError(f"unknown terrain(s) in the gait table: {unknown}")
-        self.gaits = tuple(names)
-        self.initial = 0
-        self.table = {TERRAIN_NAMES.index(t): names.index(g) for t, g in table.items()}
-        self.classifiers = [classifiers[g] for g in names]
-        self.confirm = int(confirm)
-        self.log: list[tuple[int, str, str]] = []
-
-    def reset(self) -> None:
-        self.current = self.initial
-        self.stepper = self.classifiers[self.current].stepper()
-        self.last, self.count = -1, 0
-        self.log = []
-        self.outputs = []
-
-    def choose(self, tick, values, extras, phase) -> int:
-        clf = self.classifiers[self.current]
-        out = self.stepper.step(channels(values, extras, clf.channel_set), phase)
-        self.outputs.append(np.full(len(TERRAIN_NAMES), np.nan) if out is None else out / out.sum())
-        if out is None:
-            return self.current
-        pred = int(np.argmax(out))
-        self.count = self.count + 1 if pred == self.last else 1
-        self.last = pred
-        want = self.table.get(pred, self.current)
-        if self.count >= self.confirm and want != self.current:
-            self.log.append((tick, TERRAIN_NAMES[pred], self.gaits[want]))
-            self.current = want
-            self.stepper = self.classifiers[want].stepper()
-            self.last, self.count = -1, 0
-        return self.current
-
-
-class OracleController(GaitController):
-    """The best gait of the true terrain under the trunk, switched at once (the bound)."""
-
-    def __init__(self, table: dict, layout: CourseLayout, default=DEFAULT_GAIT):
-        names = [default] + sorted(set(table.values()) - {default})
-        self.gaits = tuple(names)
-        self.initial = 0
-        self.table = {TERRAIN_NAMES.index(t): names.index(g) for t, g in table.items()}
-        self.layout = layout
-
-    def reset(self) -> None:
-        pass
-
-    def choose(self, tick, values, extras, phase) -> int:
-        t = int(self.layout.terrain_at(extras["trunk_pos"][None, :2].astype(float))[0])
-        return self.table.get(t, 0)
-
-
-def overall_best_gait(costs: pd.DataFrame) -> str:
-    """The one gait of lowest mean cost of transport over all terrains (gaits that ever fell
-    excluded): the best a robot that cannot tell terrains apart could do."""
-    fell = costs.groupby("gait").fell.any()
-    ok = costs[~costs.gait.map(fell)]
-    return str(ok.groupby("gait").cot.mean().idxmin())
-
-
-def compare_controllers(
-    table: dict,
-    classifiers: dict,
-    n_courses: int,
-    n_patches: int,
-    seed: int = GAIT_COURSE_SEED,
-    options: RunOptions = REALISTIC_OPTIONS,
-    progress: bool = False,
-    fixed_best: str | None = None,
-) -> tuple[pd.DataFrame, list]:
-    """Switching, oracle and fixed default gait on ``n_courses`` seeded courses.
-
-    Every controller walks the same course with the same seed (same ground, noise draws and
-    start). With ``fixed_best`` (e.g. :func:`overall_best_gait`) a fourth controller walks that
-    gait throughout (``"fixed_best"``). Returns one row per (course, controller): ``course,
-    controller, cot, distance`` (m), ``energy`` (J), ``fell``, ``switches``; and the switching
-    walks (for figures).
-    """
-    rows, switching_runs = [], []
-    it = range(int(n_courses))
-    if progress:
-        from tqdm.auto import tqdm
-
-        it = tqdm(it, desc="courses", unit="course")
-    for c in it:
-        layout = strip_course(seed + c, n_patches)
-        s = seed + c
-        runs = {
-            "switching": simulate_course(
-                layout,
-                s,
-                options,
-                controller=SwitchingController(table, classifiers),
-                keep_trajectory=False,
-            ),
-            "oracle": simulate_course(
-                layout,
-                s,
-                options,
-                controller=OracleController(table, layout),
-                keep_trajectory=False,
-            ),
-            "fixed": simulate_course(layout, s, options, gait=DEFAULT_GAIT, keep_trajectory=False),
-        }
-        if fixed_best is not None:
-            runs["fixed_best"] = simulate_course(
-                layout, s, options, gait=fixed_best, keep_trajectory=False
-            )  # fmt: skip
-        switching_runs.append(runs["switching"])
-        for name, run in runs.items():
-            p = run.extras["trunk_pos"][:, :2].astype(float)
-            gi = run.gait_index
-            rows.append(
-                {
-                    "course": c,
-                    "controller": name,
-                    "cot": run.cost_of_transport(slice(_SKIP, None)),
-                    "distance": float(np.hypot(*(p[-1] - p[_SKIP]))),
-                    "energy": float(run.energy[_SKIP:].sum()),
-                    "fell": run.reason in (1, 2, 3),
-                    "switches": int((gi[1:] != gi[:-1]).sum()),
-                }
-            )
-    return pd.DataFrame(rows), switching_runs
+    if gaits is None:
+        gaits = sorted({DEFAULT_GAIT, study.best_fixed, *study.table.values()})
+    out, rows = {}, []
+    for g in gaits:
+        clf, info = fit_online(study.training[g], online_budget)
+        out[g] = clf
+        rows.append({"gait": g, "pieces": len(study.training[g]), **clf.info})
+    return out, pd.DataFrame(rows).set_index("gait")

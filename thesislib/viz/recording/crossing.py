@@ -28,7 +28,14 @@ __all__ = ["record_crossing"]
 
 
 def record_crossing(
-    run, classifier, path: str | Path, recording_id: str | None = None, *, probs=None
+    run,
+    classifier,
+    path: str | Path,
+    recording_id: str | None = None,
+    *,
+    probs=None,
+    probs_label: str = "predicted",
+    power: dict | None = None,
 ):
     """Record a :class:`~thesislib.sim.walk.CourseRun` and a classifier's predictions.
 
@@ -43,14 +50,19 @@ def record_crossing(
     path : path
         The ``.rrd`` file (written atomically).
     probs : ndarray, shape (n_ticks, n_classes), optional
-        The predictions to show instead of ``classifier``'s (e.g. a switching controller's,
-        whose classifier changes with its gait); NaN rows for ticks without one.
+        The predictions to show instead of ``classifier``'s (e.g. a switching controller's
+        filtered belief, whose classifier changes with its gait); NaN rows for ticks without one.
+    probs_label : str
+        What ``probs`` are, in the plot names (``"predicted"``, or e.g. ``"belief"``).
+    power : dict of str -> ndarray (n_ticks,), optional
+        Power drawn per tick (W) by name (e.g. the servos' copper loss, mechanical power, idle
+        power and their total), logged as ``power/<name>`` in one plot.
 
     Logged: ``world/patches/<i>_<terrain>`` (static meshes), ``world/robot/...`` (bodies per
     physics step), ``terrain/true`` and ``terrain/predicted`` (terrain index, 10 Hz, names in
     ``terrain/legend``), ``terrain/confidence`` (0-1), ``terrain/log`` (text per event:
-    boundaries, changes of the prediction, gait switches) and, when the walk switched gaits,
-    ``gait/index`` (index into ``run.gaits``, named in the legend).
+    boundaries, changes of the prediction, gait switches), when the walk switched gaits,
+    ``gait/index`` (index into ``run.gaits``, named in the legend), and ``power/<name>``.
 
     Returns
     -------
@@ -68,6 +80,10 @@ def record_crossing(
     probs = classifier.predict_run(run) if probs is None else np.asarray(probs, dtype=float)
     if probs.shape != (len(run.truth), len(TERRAIN_NAMES)):
         raise ValueError(f"probs must have shape ({len(run.truth)}, 14), got {probs.shape}")
+    power = {} if power is None else {str(k): np.asarray(v, dtype=float) for k, v in power.items()}
+    for k, v in power.items():
+        if v.shape != (len(run.truth),):
+            raise ValueError(f"power[{k!r}] must have shape ({len(run.truth)},), got {v.shape}")
     ok = np.isfinite(probs).all(axis=1)
     pred = np.where(ok, np.nan_to_num(probs).argmax(axis=1), -1)
     conf = np.where(ok, np.nan_to_num(probs).max(axis=1), np.nan)
@@ -123,21 +139,21 @@ def record_crossing(
         pred_v[pred < 0] = np.nan
         terrain_view = series_view(
             "terrain",
-            "terrain: true vs predicted",
+            f"terrain: true vs {probs_label}",
             "index, see the legend",
             values=[truth_v, np.nan_to_num(pred_v, nan=0.0)],
             contents=["+ /terrain/true", "+ /terrain/predicted"],
             overrides={
                 "/terrain/true": rr.SeriesLines(names="true", widths=3.0).visualizer(),
                 "/terrain/predicted": rr.SeriesPoints(
-                    names="predicted", markers="circle", marker_sizes=2.0
+                    names=probs_label, markers="circle", marker_sizes=2.0
                 ).visualizer(),
             },
         )
         conf_view = series_view(
             "terrain/confidence",
-            "confidence",
-            "winning output share, 0-1",
+            "confidence" if probs_label == "predicted" else f"{probs_label} of the winner",
+            "winning share, 0-1",
             values=[np.nan_to_num(conf, nan=0.0)],
         )
         gait_views = []
@@ -147,6 +163,17 @@ def record_crossing(
                     "gait", "gait", "index into the course's gaits", values=[gi.astype(float)]
                 )
             ]
+        if power:
+            gait_views.append(
+                series_view(
+                    "power",
+                    "power drawn by the servos",
+                    "W",
+                    values=list(power.values()),
+                    contents=[f"+ /power/{k}" for k in power],
+                    overrides={f"/power/{k}": rr.SeriesLines(names=k).visualizer() for k in power},
+                )
+            )
         rec.send_blueprint(
             blueprint(
                 rrb.Horizontal(
@@ -174,6 +201,8 @@ def record_crossing(
         send_series(rec, "terrain/confidence", sim_time, t_ticks[has], conf[has])
         if switched:
             send_series(rec, "gait/index", sim_time, t_ticks, gi.astype(float))
+        for k, v in power.items():
+            send_series(rec, f"power/{k}", sim_time, t_ticks, v)
         for k in range(len(run.truth)):
             events = []
             if k and run.truth[k] != run.truth[k - 1] and run.truth[k] >= 0:
