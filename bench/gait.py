@@ -57,6 +57,10 @@ def main(argv: list[str] | None = None) -> int:
           f"distinct best gaits {k} {wins}; classifier test accuracy "
           + ", ".join(f"{g} {a:.3f}" for g, a in info.test_accuracy.items())
           + f"; {time.perf_counter() - t0:.0f} s")  # fmt: skip
+    g = study.gain
+    print(f"from the long walks: the per-terrain choice against the best fixed gait on courses "
+          f"of equal distance per terrain: {g['table_cost']:.3f} vs {g['fixed_cost']:.3f} kJ/m, "
+          f"saving {100 * g['gain']:.1f} % [{100 * g['gain_lo']:.1f}, {100 * g['gain_hi']:.1f}]")  # fmt: skip
     t1 = time.perf_counter()
     res = mission.run_missions(
         study.table_gaits, study.fixed_gait, classifiers, args.courses, PATCHES,
@@ -69,14 +73,15 @@ def main(argv: list[str] | None = None) -> int:
     label = {"best_fixed": f"best fixed ({study.best_fixed})", "default": "default tripod"}
     for name, r in costs.iterrows():
         print(f"  {label.get(name, name)}: {r.cost:.3f} [{r.cost_lo:.3f}, {r.cost_hi:.3f}], "
-              f"finished {r.finished}/{r.missions}, falls {r.falls}, mean switches "
-              f"{r.switches:.1f}, speed {r.speed:.3f} m/s")  # fmt: skip
+              f"finished {int(r.finished)}/{int(r.missions)}, falls {int(r.falls)}, mean "
+              f"switches {r.switches:.1f}, speed {r.speed:.3f} m/s")  # fmt: skip
     sw, orc, fx, df = (
         costs.loc[c, "cost"] for c in ("switching", "oracle", "best_fixed", "default")
     )
     gain = 1 - orc / fx
     kept = (fx - sw) / (fx - orc) if fx > orc else float("nan")
-    print(f"  oracle vs best fixed: {100 * gain:+.1f} %; switching keeps {kept:.2f} of it")
+    keeps = f"{kept:.2f}" if fx > orc else "n/a (the oracle is not below the best fixed gait)"
+    print(f"  oracle below the best fixed gait by {100 * gain:+.1f} %; switching keeps {keeps}")
     fs, fb = (int(costs.loc[c, "falls"]) for c in ("switching", "best_fixed"))
     n = int(costs.loc["switching", "missions"])
     missed = []

@@ -144,6 +144,12 @@ save_table(best, "gait_best_per_terrain")
 k, wins = study.distinct
 print(f"best single fixed gait: {study.best_fixed}")
 print(f"distinct best gaits (each clearly best on >= 2 terrains): {k} {wins}")
+choice_gain = pd.Series(study.gain, name="value")
+save_table(choice_gain.to_frame(), "gait_choice_gain")
+print(f"on courses of equal distance per terrain the per-terrain choice would save "
+      f"{100 * choice_gain.gain:.1f} % [{100 * choice_gain.gain_lo:.1f}, "
+      f"{100 * choice_gain.gain_hi:.1f}] against "
+      f"the best fixed gait (from the long walks)")  # fmt: skip
 best
 
 # %%
@@ -168,7 +174,7 @@ walked = summary.groupby("gait").agg(
     walks=("walks", "sum"), falls=("falls", "sum"), failures=("failures", "sum"),
     speed=("speed", "mean"), froude=("froude", "mean"), beyond_envelope=("beyond", "mean"),
 )  # fmt: skip
-walked["metres"] = study.walks.groupby("gait").distance.sum()
+walked["metres"] = study.walks.groupby("gait").walked.sum()
 fl = [stats.poisson_interval(int(r.falls), r.metres / 100) for r in walked.itertuples()]
 walked[["falls_100m", "falls_100m_lo", "falls_100m_hi"]] = fl
 save_table(walked, "gait_falls_per_gait")
@@ -203,11 +209,10 @@ results = mission.run_missions(
 costs = mission.mission_costs(results)
 save_table(costs, "gait_missions")
 o, f, s, d = (costs.loc[c, "cost"] for c in ("oracle", "best_fixed", "switching", "default"))
-gain = 1 - o / f
-kept = (f - s) / (f - o) if f != o else np.nan
-print(
-    f"oracle vs best fixed: {100 * gain:+.1f} % ; switching keeps {kept:.2f} of the oracle's gain"
-)
+oracle_gain = 1 - o / f
+kept = (f - s) / (f - o) if f > o else np.nan  # meaningless unless the oracle is below
+print(f"missions: the oracle is below the best fixed gait by {100 * oracle_gain:+.1f} %; "
+      f"switching keeps {kept:.2f} of that")  # fmt: skip
 print(f"falls: switching {costs.loc['switching', 'falls']}/{costs.loc['switching', 'missions']}, "
       f"best fixed {costs.loc['best_fixed', 'falls']}/{costs.loc['best_fixed', 'missions']}")  # fmt: skip
 costs
@@ -215,7 +220,9 @@ costs
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
 names = list(costs.index)
-axes[0].bar(names, costs.cost, yerr=[costs.cost - costs.cost_lo, costs.cost_hi - costs.cost],
+top = np.nanmax(np.where(np.isfinite(costs.cost_hi), costs.cost_hi, np.nan)) * 1.2
+hi_shown = np.minimum(costs.cost_hi, top)  # an infinite bound (no mission finished) at the top
+axes[0].bar(names, costs.cost, yerr=[costs.cost - costs.cost_lo, hi_shown - costs.cost],
             capsize=4)  # fmt: skip
 axes[0].set_ylabel("kJ per delivered metre")
 axes[0].set_title(f"{budget.courses} missions of {budget.course_patches} patches (95 % intervals)")

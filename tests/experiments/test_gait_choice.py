@@ -72,7 +72,7 @@ def test_distinct_best_counts_gaits_clearly_best_on_two_terrains():
 # ---------------------------------------------------------------------------------------------
 
 
-def _fake_run(n=60, fall=None, speed=0.05, off=None):
+def _fake_run(n=60, fall=None, speed=0.05, off=None, heading=0.0):
     z = np.ones((n, 3))
     if fall is not None:
         z[fall:, 2] = 0.3  # tilted beyond 60 degrees
@@ -83,6 +83,7 @@ def _fake_run(n=60, fall=None, speed=0.05, off=None):
         truth[off:] = -1
     parts = np.tile([2.0, 1.0, 0.5], (n, 1))
     return SimpleNamespace(
+        layout=SimpleNamespace(heading=heading),
         truth=truth,
         reason=3 if fall is not None else 0,
         sound_ticks=n,
@@ -106,6 +107,11 @@ def test_walk_metrics_stop_at_a_fall():
     assert not ok["failed"] and ok["end_tick"] == 60
     assert ok["electrical"] == pytest.approx(3.5 * 40) and ok["copper"] == pytest.approx(80)
     assert ok["distance"] == pytest.approx(0.05 * 0.1 * 39)
+    assert ok["walked"] == pytest.approx(ok["distance"])
+    # progress counts along the start heading only: across it nothing, backwards nothing
+    assert gw.walk_metrics(_fake_run(heading=np.pi / 2))["distance"] == pytest.approx(0, abs=1e-12)
+    back = gw.walk_metrics(_fake_run(heading=np.pi))
+    assert back["distance"] == 0 and back["walked"] == pytest.approx(ok["walked"])
     fell = gw.walk_metrics(_fake_run(fall=45))
     assert fell["fell"] and fell["failed"] and fell["end_tick"] == 45
     assert fell["electrical"] == pytest.approx(3.5 * 25)
@@ -172,18 +178,22 @@ def test_initial_population_is_seeded_and_holds_the_named_gaits():
     assert len(set(strata)) >= b.initial - 1  # rounding to 0.01 may move one across a border
 
 
-def test_candidates_add_the_gait_that_saves_most():
+def test_candidates_add_the_screened_gait_that_saves_most():
     gaits = {n: GAITS[n] for n in ("tripod", "wave", "tetrapod", "tripod_long")}
     cost = {"tripod": (5, 5, 5), "tripod_long": (3, 3, 3), "wave": (1, 4, 9), "tetrapod": (4, 4, 1)}
-    rows = [{"terrain": t, "gait": g, "cost": c[i]} for g, c in cost.items()
-            for i, t in enumerate(("ice", "mud", "rock"))]  # fmt: skip
-    res = gs.SearchResult(
-        pd.DataFrame(rows), gaits, {gs.ALL: "tripod_long"}, ("ice", "mud", "rock")
-    )
+    terrains = ("ice", "mud", "rock")
+    rows = [{"terrain": t, "gait": g, "electrical": 10.0 * c[i], "delivered": 10.0}
+            for g, c in cost.items() for i, t in enumerate(terrains)]  # fmt: skip
+    # a second walk of wave on ice that fell: its energy counts, its metres do not
+    rows.append({"terrain": "ice", "gait": "wave", "electrical": 10.0, "delivered": 0.0})
+    screened = ("tripod_long", "wave", "tetrapod")
+    res = gs.SearchResult(pd.DataFrame(rows), gaits, {gs.ALL: "tripod_long"}, terrains, screened)
+    assert res.costs().loc["wave", "ice"] == pytest.approx(2.0)
     b = gb.GaitBudget(**{**gb.gait_budget("quick").__dict__, "candidates": 4})
-    # tripod_long saves least after wave (ice) and tetrapod (rock): wave first (saves 2), then
-    # tetrapod (saves 2)
-    assert gs.candidates(res, b) == ["tripod", "tripod_long", "wave", "tetrapod"]
+    # after tripod and tripod_long (3 everywhere): tetrapod saves 2 on rock, wave 1 on ice
+    assert gs.candidates(res, b) == ["tripod", "tripod_long", "tetrapod", "wave"]
+    only = gs.SearchResult(res.walks, gaits, res.winners, terrains, ("tripod_long",))
+    assert gs.candidates(only, b) == ["tripod", "tripod_long"]  # unscreened gaits are not picked
 
 
 def test_budget_refuses_bad_counts():
@@ -260,3 +270,22 @@ def test_the_oracle_knows_its_course_only():
     assert set(run.gait_index) == {oracle.initial}
     with pytest.raises(ValueError, match="this oracle knows the course"):
         simulate_course(other, 3, REALISTIC_OPTIONS, controller=oracle)
+
+
+def test_choice_gain_of_a_table_against_a_fixed_gait():
+    rows = []
+    for t, costs in (("ice", {"A": 1.0, "B": 2.0}), ("mud", {"A": 3.0, "B": 1.0})):
+        for g, c in costs.items():
+            for s in range(5):
+                e = c * 1e3 * (1 + 0.01 * s)
+                rows.append({"terrain": t, "gait": g, "electrical": e, "distance": 1.0,
+                             "failed": False})  # fmt: skip
+    m = pd.DataFrame(rows)
+    g = st.choice_gain(m, {"ice": "A", "mud": "B"}, "A")
+    # table: (1 + 1) / 2 against A everywhere: (1 + 3) / 2, both x 1.02 (the seeds' mean)
+    assert g["table_cost"] == pytest.approx(1.02) and g["fixed_cost"] == pytest.approx(2.04)
+    assert g["gain"] == pytest.approx(0.5) and g["gain_lo"] <= 0.5 <= g["gain_hi"]
+    same = st.choice_gain(m, {"ice": "A", "mud": "A"}, "A")
+    assert same["gain"] == 0 and same["gain_lo"] == same["gain_hi"] == 0
+    with pytest.raises(ValueError, match="no walks of gait 'C'"):
+        st.choice_gain(m, {"ice": "C"}, "A")

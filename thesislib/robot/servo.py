@@ -9,8 +9,8 @@ motor behind an H-bridge. With the output torque ``tau`` (N m) and the joint spe
   is ``tau / k_t``): holding a load costs power even when nothing moves;
 - the mechanical power drawn, ``P_m = max(tau omega, 0) k_e / k_t``: the back-EMF times the
   current, i.e. the mechanical power over the gear efficiency ``eta = k_t / k_e``; negative work
-  (the load drives the joint) is not credited: the servo's driver does not return it to the
-  battery, it ends as heat in the winding (counted in ``P_cu``);
+  (the load drives the joint) is not credited: the energy the load puts in is dissipated in the
+  servo, none flows back to the battery (its copper loss is still paid);
 - the electronics' idle power ``P_idle = V I_standby`` (the servo's controller, always on).
 
 Every constant comes from one datasheet (:class:`ServoDatasheet`): the supply voltage ``V``,
@@ -18,20 +18,25 @@ the stall torque and stall current at ``V`` (``R = V / I_stall``, ``k_t = tau_st
 I_stall``, both at the output shaft, so the gear's friction at stall is in ``k_t``), the
 no-load speed (``k_e = V / omega_0``) and the standby current.
 
-**Which servo.** The thesis says AMOS II's joints are "standard servo motors" (section 4.2.1);
-the AMOS II papers name hobby digital servos (HiTec), whose published specifications (none of
-them stored with this project) give stall torque, speed and idle current but neither a stall
-current nor a winding resistance, so no copper loss can be computed from them. The nearest
-documented equivalent used here (:data:`SERVO`) is the ROBOTIS Dynamixel EX-106+ of the ROBOTIS
-e-manual (https://emanual.robotis.com/docs/en/dxl/ex/ex-106+): a geared DC servo of the size
-the simulated robot asks for, its stall torque (10.9 N m) covering the joint torques the
-simulated AMOS II's tripod needs (the 99th percentile of |tau| is 2.4-10.7 N m over the 14
-terrains, notebook 12) and its no-load speed (91 rpm = 9.5 rad/s) about lpzrobots' servo speed
-(1.7 x 1.961 pi = 10.5 rad/s, :data:`thesislib.sim.model.MAX_JOINT_SPEED`). The constants were
-fixed before any gait result and are never tuned to them.
+**Which servo.** The thesis says only that AMOS II's joints are "standard servo motors"
+(section 4.2.1). No datasheet of AMOS II's own servos with a stall current or a winding
+resistance (what a copper loss needs) is among the sources this project could reach, so the
+constants come from the nearest documented equivalent (:data:`SERVO`): the ROBOTIS Dynamixel
+EX-106+ of the ROBOTIS e-manual (https://emanual.robotis.com/docs/en/dxl/ex/ex-106+), a geared
+DC servo whose page gives every number the model needs at one operating point. It was chosen,
+before any gait was compared, for the size the simulated robot asks for: its stall torque
+(10.9 N m) covers the joint torques of the default tripod as first measured (20 s probes on five
+terrains: 99th percentile of |tau| 2.4-10.7 N m) and its no-load speed (91 rpm = 9.5 rad/s) is
+about lpzrobots' servo speed (1.7 x 1.961 pi = 10.5 rad/s,
+:data:`thesislib.sim.model.MAX_JOINT_SPEED`). The long walks of notebook 12 later showed that
+on grass and rock the tripod's joints ask 14-16 N m at the 99th percentile (2.4-7.7 N m on the
+other 12 terrains): there the simulated servos (lpzrobots' 26.75 N m ones) give more than a real
+EX-106+ could and the model extrapolates; :func:`beyond_envelope` measures how often. The
+constants are never tuned to a gait result.
 
 Not modelled: the robot's main electronics (a computer, sensors) beyond the servos' own, the
-battery's and the wiring's losses, and the temperature rise of the winding (``R`` at 25 C).
+battery's and the wiring's losses, the no-load current of a running gear train, and the
+winding's resistance rising as it heats.
 """
 
 from __future__ import annotations

@@ -54,6 +54,9 @@ class GaitBudget:
     parents, children, generations : int
         The evolution strategy per objective: the ``parents`` best, ``children`` mutants a
         generation, ``generations`` rounds.
+    screen, screen_seeds : int
+        Gaits screened (the terrains' search winners, then the best single gaits) and the extra
+        search walks each takes on every terrain before the candidates are picked.
     candidates : int
         Gaits walked long on every terrain (the default tripod, the search's best single gait
         and the gaits that lower the per-terrain choice's cost most).
@@ -79,6 +82,8 @@ class GaitBudget:
     parents: int
     children: int
     generations: int
+    screen: int
+    screen_seeds: int
     candidates: int
     seeds: int
     duration: float
@@ -97,7 +102,8 @@ class GaitBudget:
                 raise ValueError(f"unknown gait {g!r} in named_gaits; known: {', '.join(GAITS)}")
         if DEFAULT_GAIT not in self.named_gaits:
             raise ValueError(f"named_gaits must contain the default gait {DEFAULT_GAIT!r}")
-        for k in ("initial", "parents", "children", "seeds", "courses", "course_patches"):
+        for k in ("initial", "parents", "children", "seeds", "courses", "course_patches",
+                  "screen", "screen_seeds"):  # fmt: skip
             check_count(getattr(self, k), k)
         check_count(self.generations, "generations", 0)
         check_count(self.candidates, "candidates", 2)
@@ -119,6 +125,8 @@ GAIT_BUDGETS: dict[str, GaitBudget] = {
         parents=1,
         children=2,
         generations=1,
+        screen=3,
+        screen_seeds=1,
         candidates=3,
         seeds=5,
         duration=10.0,
@@ -135,11 +143,13 @@ GAIT_BUDGETS: dict[str, GaitBudget] = {
         parents=3,
         children=6,
         generations=2,
+        screen=16,
+        screen_seeds=2,
         candidates=5,
         seeds=10,
         duration=60.0,
         piece=20.0,
-        courses=12,
+        courses=20,
         course_patches=4,
         dwells=(0.0, 4.0, 12.0),
     ),

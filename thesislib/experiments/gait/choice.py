@@ -31,7 +31,7 @@ from ...terrains import TERRAIN_NAMES
 from ..online.data import RealisticRuns
 from .budget import DEFAULT_GAIT, LONG_SEED, GaitBudget
 from .search import SearchResult, candidates, search
-from .stats import best_per_terrain, distinct_best, summarise
+from .stats import best_per_terrain, choice_gain, distinct_best, summarise
 from .walks import walk_batch
 
 __all__ = ["GaitStudy", "long_walks", "gait_study", "fit_classifiers", "best_fixed_gait"]
@@ -59,6 +59,8 @@ class GaitStudy:
         The candidate of lowest mean cost over the terrains.
     distinct : tuple of (int, dict)
         :func:`~.stats.distinct_best`.
+    gain : dict
+        :func:`~.stats.choice_gain` of :attr:`table` against :attr:`best_fixed`.
     training : dict of str -> RealisticRuns
         Each candidate's long walks in pieces (its classifier's training runs).
     """
@@ -72,6 +74,7 @@ class GaitStudy:
     table: dict
     best_fixed: str
     distinct: tuple
+    gain: dict
     training: dict = field(repr=False)
 
     @property
@@ -132,6 +135,8 @@ def gait_study(budget: GaitBudget, *, progress: bool = False) -> GaitStudy:
     walks, training = long_walks(list(gaits.values()), budget, progress=progress)
     summary = summarise(walks, robot_mass())
     best = best_per_terrain(summary, DEFAULT_GAIT)
+    table = best.best_gait.to_dict()
+    fixed = best_fixed_gait(summary)
     return GaitStudy(
         budget=budget,
         search=found,
@@ -139,9 +144,10 @@ def gait_study(budget: GaitBudget, *, progress: bool = False) -> GaitStudy:
         walks=walks,
         summary=summary,
         best=best,
-        table=best.best_gait.to_dict(),
-        best_fixed=best_fixed_gait(summary),
+        table=table,
+        best_fixed=fixed,
         distinct=distinct_best(summary),
+        gain=choice_gain(walks, table, fixed),
         training=training,
     )
 

@@ -2,7 +2,7 @@
 
 A :class:`Mission` (:func:`mission`) is a seeded course of ``n`` terrain strips
 (:func:`~thesislib.sim.course.strip_course`'s draw: strips 0.6-0.9 m long across the walking
-direction, 4 m wide, neighbours differ, the robot dropped 0.4 m into the first one), a **finish
+direction, :data:`WIDTH` wide, neighbours differ, the robot dropped 0.4 m into the first one), a **finish
 line** at the far edge of the n-th strip (the strip beyond is a run-out) and a **time budget** of
 :data:`TIME_FACTOR` times what the thesis's tripod needs at its nominal speed (0.05 m/s,
 :data:`~thesislib.sim.course.NOMINAL_SPEED`): a gait must average at least half of it.
@@ -49,6 +49,7 @@ from .walks import FALL_TILT, SPEED_BOUND, TICK
 
 __all__ = [
     "TIME_FACTOR",
+    "WIDTH",
     "OUTCOMES",
     "CONTROLLERS",
     "Mission",
@@ -58,9 +59,13 @@ __all__ = [
     "mission_costs",
 ]
 
-_VERSION = 1
+_VERSION = 2
 #: The time budget over the time the thesis's tripod needs at its nominal speed.
 TIME_FACTOR = 2.0
+#: m, the strips' width: a gait that curves fails by missing the finish line in time (its path,
+#: and its energy, grow), not by a side edge. (The online study's 4 m strips let 6 of 20
+#: missions of the best fixed gait leave the course sideways within 3 m.)
+WIDTH = 12.0
 OUTCOMES = ("finished", "fell", "timeout", "off_course", "sim_error")
 CONTROLLERS = ("switching", "oracle", "best_fixed", "default")
 
@@ -95,7 +100,7 @@ def mission(seed: int, n_patches: int = 4, terrains=None) -> Mission:
     """The seeded :class:`Mission` of ``n_patches`` strips (module docstring)."""
     seed = check_seed(seed)
     n = check_count(n_patches, "n_patches")
-    drawn = strip_course(seed, n + 1, terrains)
+    drawn = strip_course(seed, n + 1, terrains, width=WIDTH)
     start = drawn.start
     finish = drawn.patches[n - 1].x1
     distance = finish - start[0]
@@ -250,7 +255,7 @@ def _cached(m: Mission, cfg: dict, classifiers: dict, compute) -> pd.DataFrame:
         f"mission-{m.seed}",
         stage="gait_mission",
         version=_VERSION,
-        config={**cfg, "seed": m.seed},
+        config={**cfg, "seed": m.seed, "layout": m.layout},
         inputs={"classifiers": classifiers},
         compute=compute,
         encode=lambda df: store.Entry({}, {"records": df.to_dict(orient="records")}),

@@ -16,11 +16,15 @@ rounded to 0.01, so a gait's name is its parameters (:func:`make_gait`).
    :data:`DECAY`, the pattern changed with probability :data:`PATTERN_FLIP`), seeded by the
    objective and the generation. The objectives are the cost on each terrain and the mean cost
    over the terrains (the one gait for every terrain, what a robot that does not classify walks);
-3. each terrain's winner walked once on the other terrains, so that every candidate has a cost
-   everywhere; :func:`candidates` then picks the gaits to walk long.
+3. each terrain's winner walked once on the other terrains;
+4. **screening**: the terrains' winners and the best single gaits so far (``budget.screen``
+   gaits) walk ``budget.screen_seeds`` more walks on every terrain (one search walk is noisy:
+   a lucky walk must not pick a candidate); :func:`candidates` then picks, among the screened
+   gaits, the gaits to walk long.
 
-A search walk's cost is its electrical energy per metre, infinite when it failed (the mission
-rule of :mod:`.walks`).
+A search walk's cost is its electrical energy per delivered metre (the mission rule of
+:mod:`.walks`: a failed walk's energy counts, its metres do not); a gait's cost on a terrain
+over several walks is their energy over their delivered metres.
 """
 
 from __future__ import annotations
@@ -145,38 +149,53 @@ class SearchResult:
     Attributes
     ----------
     walks : DataFrame
-        One row per search walk: ``terrain, gait, cost`` (J/m, inf when failed), ``speed``
-        (m/s), ``failed``, ``stage`` (``"initial"``, ``"es"`` or ``"cross"``), ``objective``
+        One row per search walk: ``terrain, gait, cost`` (J/m, inf when failed), ``electrical``
+        (J), ``delivered`` (m), ``speed`` (m/s), ``failed``, ``stage`` (``"initial"``, ``"es"``,
+        ``"cross"`` or ``"screen"``), ``objective``
         (the terrain or :data:`ALL` the walk was searched for; the initial population's rows
         name every terrain) and ``generation``.
     gaits : dict of str -> Gait
         Every gait walked, by name.
     winners : dict of str -> str
-        The cheapest gait of each objective (terrain, and :data:`ALL`).
+        The cheapest gait of each objective (terrain, and :data:`ALL` among the screened gaits).
     terrains : tuple of str
+    screened : tuple of str
+        The screened gaits (the candidates' pool).
     """
 
     walks: pd.DataFrame
     gaits: dict = field(repr=False)
     winners: dict
     terrains: tuple
+    screened: tuple = ()
 
-    def costs(self) -> pd.DataFrame:
-        """gait x terrain cost (J/m) of the gaits walked on every terrain (the mean of a gait's
-        walks on a terrain where it walked more than once)."""
-        c = self.walks.pivot_table(index="gait", columns="terrain", values="cost", aggfunc="mean")
-        return c[list(self.terrains)].dropna()
+    def costs(self, gaits=None) -> pd.DataFrame:
+        """gait x terrain cost (J per delivered metre over all of a gait's walks there) of the
+        gaits walked on every terrain (or of ``gaits``)."""
+        return _costs(self.walks, self.terrains, gaits)
 
 
-def _walk(gaits, terrain, budget, stage, objective, generation) -> pd.DataFrame:
-    seed = SEARCH_SEED + 100 * TERRAIN_NAMES.index(terrain)
+def _costs(walks: pd.DataFrame, terrains, gaits=None) -> pd.DataFrame:
+    w = walks if gaits is None else walks[walks.gait.isin(list(gaits))]
+    e = w.pivot_table(index="gait", columns="terrain", values="electrical", aggfunc="sum")
+    d = w.pivot_table(index="gait", columns="terrain", values="delivered", aggfunc="sum")
+    e, d = e.reindex(columns=list(terrains)), d.reindex(columns=list(terrains))
+    c = pd.DataFrame(np.where(d > 0, e / d.where(d > 0, 1.0), np.inf), e.index, e.columns)
+    return c[e.notna().all(axis=1)]
+
+
+def _walk(gaits, terrain, budget, stage, objective, generation, replicate=0) -> pd.DataFrame:
+    seed = SEARCH_SEED + 100 * TERRAIN_NAMES.index(terrain) + replicate
     m = walk_batch(list(gaits), terrain, [seed] * len(gaits), budget.search_duration).metrics
-    cost = np.where(m.failed | (m.distance <= 0), np.inf, m.electrical / m.distance.clip(1e-9))
+    delivered = np.where(m.failed, 0.0, m.distance)
+    cost = np.where(delivered > 0, m.electrical / np.where(delivered > 0, delivered, 1), np.inf)
     return pd.DataFrame(
         {
             "terrain": terrain,
             "gait": m.gait,
             "cost": cost,
+            "electrical": m.electrical,
+            "delivered": delivered,
             "speed": m.distance / m.time,
             "failed": m.failed,
             "stage": stage,
@@ -234,9 +253,25 @@ def search(budget: GaitBudget, *, progress: bool = False) -> SearchResult:
                 [walks, _walk([gaits[n] for n in missing], t, budget, "cross", t, 0)],
                 ignore_index=True,
             )
-    # the best single gait among every gait walked everywhere (the terrains' winners included)
-    winners[ALL] = str(_scores(walks, ALL, terrains).idxmin())
-    return SearchResult(walks, gaits, winners, terrains)
+    # screening: the terrains' winners, then the best single gaits so far, more walks each
+    pool = list(dict.fromkeys(winners[t] for t in terrains))
+    for g in _scores(walks, ALL, terrains).sort_values().index:
+        if len(pool) >= budget.screen:
+            break
+        if g not in pool:
+            pool.append(g)
+    pool = pool[: budget.screen]
+    it = [(t, r) for t in terrains for r in range(1, budget.screen_seeds + 1)]
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(it, desc="gait search: screening", unit="walk batch")
+    for t, r in it:
+        part = _walk([gaits[n] for n in pool], t, budget, "screen", t, 0, replicate=r)
+        walks = pd.concat([walks, part], ignore_index=True)
+    screened = _costs(walks, terrains, pool)
+    winners[ALL] = str(screened.mean(axis=1).idxmin())
+    return SearchResult(walks, gaits, winners, terrains, tuple(pool))
 
 
 def _scores(walks: pd.DataFrame, objective: str, terrains) -> pd.Series:
@@ -251,9 +286,9 @@ def _scores(walks: pd.DataFrame, objective: str, terrains) -> pd.Series:
 
 def candidates(result: SearchResult, budget: GaitBudget) -> list[str]:
     """The gaits to walk long: the default tripod, the best single gait (:data:`ALL`), then,
-    greedily, the gait that lowers the per-terrain choice's summed cost most (every gait with a
-    cost on every terrain may be chosen), until ``budget.candidates`` gaits or no gain."""
-    c = result.costs()
+    greedily, the screened gait that lowers the per-terrain choice's summed cost most, until
+    ``budget.candidates`` gaits or no gain."""
+    c = result.costs([DEFAULT_GAIT, *result.screened])
     chosen = [DEFAULT_GAIT]
     if result.winners[ALL] not in chosen:
         chosen.append(result.winners[ALL])

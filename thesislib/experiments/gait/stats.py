@@ -9,6 +9,9 @@
   number, falls and foot slip per 100 m, with intervals.
 - :func:`best_per_terrain`, :func:`distinct_best`: the cheapest gait of each terrain against
   the runner-up, and how many gaits are each the clear best on two terrains or more.
+- :func:`choice_gain`: what walking each terrain's gait saves against one fixed gait on courses
+  that spend equal distance on every terrain, with its interval (from the long walks: far less
+  noisy than a few mission courses, which a single rough patch or a failed mission dominates).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ __all__ = [
     "summarise",
     "best_per_terrain",
     "distinct_best",
+    "choice_gain",
 ]
 
 G = 9.81  # m/s^2
@@ -88,11 +92,12 @@ def summarise(metrics: pd.DataFrame, mass: float) -> pd.DataFrame:
     """One row per (terrain, gait) of per-walk ``metrics`` (:func:`~.walks.walk_batch`).
 
     Columns: ``walks, falls, failures``; ``cost, cost_lo, cost_hi`` (kJ per delivered metre,
-    electrical; a failed walk's energy counts, its metres do not); ``copper_share`` (of the
+    electrical; a failed walk's energy counts, its metres do not; metres are progress along the
+    walk's start heading); ``copper_share`` (of the
     electrical energy); ``mech_cost`` (J per delivered metre, absolute mechanical work) and
     ``mech_cot`` (over ``mass`` x g); ``speed`` (m/s, delivered metres over the time of the walks
     that did not fail), ``froude`` (``speed^2 / (g`` :data:`LEG_LENGTH` ``)``); ``falls_100m,
-    falls_100m_lo, falls_100m_hi`` (per 100 m walked, up to each walk's end); ``slip_100m,
+    falls_100m_lo, falls_100m_hi`` (per 100 m of the trunk's path, up to each walk's end); ``slip_100m,
     slip_100m_lo, slip_100m_hi`` (metres slid by the feet per 100 m walked); ``beyond`` (share of
     joint-steps beyond the servo's envelope); ``tau_p99`` (N m, the largest walk's).
     """
@@ -101,8 +106,8 @@ def summarise(metrics: pd.DataFrame, mass: float) -> pd.DataFrame:
         ok = ~d.failed.to_numpy(bool)
         delivered = np.where(ok, d.distance, 0.0)
         cost = ratio_interval(d.electrical, delivered, ("cost", terrain, gait))
-        slip = ratio_interval(d.slip, d.distance, ("slip", terrain, gait))
-        falls = poisson_interval(int(d.fell.sum()), float(d.distance.sum()) / 100.0)
+        slip = ratio_interval(d.slip, d.walked, ("slip", terrain, gait))
+        falls = poisson_interval(int(d.fell.sum()), float(d.walked.sum()) / 100.0)
         mech = d.mechanical.sum() / delivered.sum() if delivered.sum() > 0 else np.inf
         speed = delivered.sum() / d.time[ok].sum() if ok.any() else 0.0
         rows.append(
@@ -188,3 +193,43 @@ def distinct_best(summary: pd.DataFrame, min_terrains: int = 2) -> tuple[int, di
         if keep == group:
             return len(group), {g: wins[g] for g in sorted(group)}
         group = keep
+
+
+def choice_gain(metrics: pd.DataFrame, table: dict, fixed: str, level: float = 0.95) -> dict:
+    """Expected saving of the per-terrain choice against one fixed gait.
+
+    On a course that spends the same distance on every terrain of ``table`` (terrain -> gait),
+    the energy per delivered metre is the mean of the terrains' costs. Returns ``table_cost``
+    and ``fixed_cost`` (kJ/m, those means for the table's gaits and for ``fixed``), ``gain``
+    (``1 - table / fixed``) and its percentile bootstrap interval ``gain_lo, gain_hi`` (each
+    terrain's and gait's walks resampled, the same resample where the table walks ``fixed``).
+    The table is taken as given: choosing it on the same walks makes the gain a little
+    optimistic.
+    """
+    draws = {}
+    for t, g in {(t, g) for t, g in table.items()} | {(t, fixed) for t in table}:
+        d = metrics[(metrics.terrain == t) & (metrics.gait == g)]
+        if d.empty:
+            raise ValueError(f"no walks of gait {g!r} on terrain {t!r}")
+        e = d.electrical.to_numpy(float)
+        m = np.where(d.failed.to_numpy(bool), 0.0, d.distance.to_numpy(float))
+        idx = _rng("gain", t, g).integers(len(e), size=(BOOTSTRAP, len(e)))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            boot = e[idx].sum(axis=1) / m[idx].sum(axis=1)
+        est = e.sum() / m.sum() if m.sum() > 0 else np.inf
+        draws[t, g] = (est, np.where(np.isfinite(boot), boot, np.inf))
+    tab = np.mean([draws[t, g][0] for t, g in table.items()])
+    fix = np.mean([draws[t, fixed][0] for t in table])
+    tb = np.mean([draws[t, g][1] for t, g in table.items()], axis=0)
+    fb = np.mean([draws[t, fixed][1] for t in table], axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gains = np.nan_to_num(1.0 - tb / fb, nan=0.0, neginf=-np.inf)
+    a = (1 - level) / 2
+    lo, hi = np.quantile(gains, [a, 1 - a])
+    return {
+        "table_cost": float(tab) / 1e3,
+        "fixed_cost": float(fix) / 1e3,
+        "gain": float(1.0 - tab / fix),
+        "gain_lo": float(lo),
+        "gain_hi": float(hi),
+    }

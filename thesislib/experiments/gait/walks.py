@@ -46,7 +46,7 @@ __all__ = [
     "walk_batch",
 ]
 
-_VERSION = 1
+_VERSION = 2
 TICK = 0.1  # s, the control interval
 #: m/s, the speed a walk's patch is sized for (the fastest gait measured walked 0.27 m/s on
 #: concrete; a faster walk that leaves its patch fails, counted apart from falls)
@@ -62,6 +62,7 @@ METRICS = (
     "failed",
     "end_tick",
     "distance",
+    "walked",
     "time",
     "electrical",
     "copper",
@@ -99,8 +100,10 @@ def walk_metrics(run, settle: float = SETTLE) -> dict:
 
     Returns a dict of :data:`METRICS`: ``fell`` / ``error`` / ``off`` / ``failed`` (bool),
     ``end_tick`` (the first tick no longer counted: the fall, the breakdown, leaving the patch,
-    else the walk's length), ``distance`` (m, the trunk's net horizontal displacement from the
-    first counted tick to the last), ``time`` (s), ``electrical`` (J, = ``copper + motion +
+    else the walk's length), ``distance`` (m, the trunk's progress along its start heading from
+    the first counted tick to the last, at least 0: a gait that curves or walks backwards
+    delivers only what it made along its line, as on a course), ``walked`` (m, the trunk's path
+    sampled once a second: the exposure of falls and slip per 100 m), ``time`` (s), ``electrical`` (J, = ``copper + motion +
     idle``), ``mechanical`` (J, absolute work), ``slip`` (m: horizontal distance slid by feet in
     contact at two consecutive ticks, summed over the feet), ``beyond`` (share of joint-steps
     beyond the servo's torque-speed envelope) and ``tau_p99`` (N m, 99th percentile of
@@ -122,7 +125,10 @@ def walk_metrics(run, settle: float = SETTLE) -> dict:
     end = max(end, skip + 1)
     ticks = slice(skip, end)
     p = run.extras["trunk_pos"][:, :2].astype(float)
-    distance = float(np.hypot(*(p[end - 1] - p[skip])))
+    h = run.layout.heading
+    progress = float(np.dot(p[end - 1] - p[skip], [np.cos(h), np.sin(h)]))
+    path = p[skip:end:10] if (end - 1 - skip) % 10 == 0 else np.vstack([p[skip:end:10], p[end - 1]])
+    walked = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
     parts = np.nan_to_num(run.electrical_parts[ticks]).sum(axis=0)
     feet = run.extras["foot_pos"].reshape(n, 6, 3)[:, :, :2].astype(float)
     contact = run.extras["foot_depth"] > 0
@@ -135,7 +141,8 @@ def walk_metrics(run, settle: float = SETTLE) -> dict:
         "off": bool(off >= 0 and off == end and not fell),
         "failed": bool(fell or error or (off >= 0 and off == end)),
         "end_tick": int(end),
-        "distance": distance,
+        "distance": max(progress, 0.0),
+        "walked": walked,
         "time": (end - 1 - skip) * TICK,
         "electrical": float(parts.sum()),
         "copper": float(parts[0]),
