@@ -220,7 +220,8 @@ costs
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
 names = list(costs.index)
-top = np.nanmax(np.where(np.isfinite(costs.cost_hi), costs.cost_hi, np.nan)) * 1.2
+finite = costs.cost_hi[np.isfinite(costs.cost_hi)]
+top = 1.2 * (finite.max() if len(finite) else 2 * costs.cost.max())
 hi_shown = np.minimum(costs.cost_hi, top)  # an infinite bound (no mission finished) at the top
 axes[0].bar(names, costs.cost, yerr=[costs.cost - costs.cost_lo, hi_shown - costs.cost],
             capsize=4)  # fmt: skip
