@@ -213,12 +213,8 @@ def _prepare(layout, seed, options, gait, controller) -> _Walk:
     if controller is not None:
         gaits = tuple(get_gait(g) for g in controller.gaits)
         initial = controller.initial
-        if (
-            not gaits
-            or isinstance(initial, bool)
-            or not isinstance(initial, int | np.integer)
-            or not 0 <= int(initial) < len(gaits)
-        ):
+        ok = isinstance(initial, int | np.integer) and not isinstance(initial, bool)
+        if not gaits or not ok or not 0 <= int(initial) < len(gaits):
             raise ValueError(
                 f"the controller needs gaits and an integer initial gait index in "
                 f"[0, {len(gaits)}), got gaits {controller.gaits!r}, initial {initial!r}"
@@ -411,14 +407,10 @@ def simulate_courses(
     inputs = [_open_loop_inputs(w) for w in walks]
     nthread = min(_n_threads(n_threads), len(walks))
     datas = [mujoco.MjData(walks[0].model) for _ in range(nthread)]
+    init, ctrl = np.stack([i[0] for i in inputs]), np.stack([i[1] for i in inputs])
     try:
-        state, sens = mj_rollout.rollout(
-            [w.model for w in walks],
-            datas,
-            np.stack([i[0] for i in inputs]),
-            np.stack([i[1] for i in inputs]),
-            nstep=n * CONTROL_INTERVAL,
-        )
+        models = [w.model for w in walks]
+        state, sens = mj_rollout.rollout(models, datas, init, ctrl, nstep=n * CONTROL_INTERVAL)
     except ValueError as err:
         raise ValueError(f"simulate_courses: the layouts' models differ in size ({err})") from err
     return [
