@@ -10,21 +10,17 @@ examples are others than the issue's: one or more per public entry point.
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from thesislib.experiments.gait.choice import (
-    GaitBudget,
-    OracleController,
-    SwitchingController,
-    best_gaits,
-    compare_controllers,
-    gait_budget,
-    gait_costs,
-    gait_walks,
-    walk_layout,
-)
+from thesislib.experiments.gait.budget import gait_budget
+from thesislib.experiments.gait.controllers import FilteredSwitching, Oracle
+from thesislib.experiments.gait.mission import run_missions
+from thesislib.experiments.gait.search import search
+from thesislib.experiments.gait.stats import best_per_terrain, summarise
+from thesislib.experiments.gait.walks import walk_batch, walk_layout
 from thesislib.experiments.online import evaluation as ev
 from thesislib.experiments.online.classifier import OnlineClassifier, fit_online, prune_online
 from thesislib.experiments.online.data import (
@@ -168,7 +164,7 @@ COUNTS = [
         lambda: ev.detection_times(np.zeros(4, int), np.zeros(4, int), tick=0),
         "tick",
     ),
-    ("compare_controllers", lambda: compare_controllers({}, {"tripod": _clf()}, 0, 2), "n_courses"),
+    ("run_missions", lambda: run_missions({"ice": "wave"}, "tripod", {}, 2.5, 2, 0), "n_courses"),
     (
         "compare_classifiers",
         lambda: compare_classifiers(
@@ -179,11 +175,7 @@ COUNTS = [
     ("fit_online", lambda: fit_online(_runs(8), online_budget("quick"), window=30.0), "window"),
     ("fit_online", lambda: fit_online(_runs(8), online_budget("quick"), hidden=16), "hidden"),
     ("strip_course", lambda: strip_course(1, n_patches=3.0), "n_patches"),
-    (
-        "SwitchingController",
-        lambda: SwitchingController({}, {"tripod": _clf()}, confirm=3.0),
-        "confirm",
-    ),
+    ("run_missions", lambda: run_missions({"ice": "wave"}, "tripod", {}, 0, 2, 0), "n_courses"),
 ]
 
 
@@ -302,43 +294,35 @@ EDGES = [
         "phase",
     ),
     ("OnlineBudget", lambda: OnlineBudget("x", 2, 1, 5, 2, 5, 5, (10, 0), 1, 2), "window_lengths"),
-    ("GaitBudget", lambda: GaitBudget("x", 1, 1.5, 2, 3.0, 1, 2), "cost_duration"),
+    ("GaitBudget", lambda: replace(gait_budget("quick"), duration=0.5), "duration"),
     ("gait_budget", lambda: gait_budget(2), "scale"),
-    ("gait_costs", lambda: gait_costs({"cost_seeds": 1}), "budget"),
-    ("gait_walks", lambda: gait_walks("tripod", gait_budget("quick"), terrains=("lava",)), "lava"),
-    ("best_gaits", lambda: best_gaits(np.zeros((3, 4))), "costs"),
+    ("search", lambda: search({"terrains": ("ice",)}), "budget"),
+    ("walk_batch", lambda: walk_batch("tripod", "lava", [0], 2.0), "lava"),
+    ("walk_batch", lambda: walk_batch("tripod", "ice", [0], float("nan")), "duration"),
+    ("summarise", lambda: summarise(np.zeros((3, 4)), 5.0), "metrics"),
+    ("best_per_terrain", lambda: best_per_terrain(np.zeros((3, 4)), "tripod"), "summary"),
     ("evaluate_courses", lambda: ev.evaluate_courses({"k": _clf()}, ()), "runs"),
     ("evaluate_courses", lambda: ev.evaluate_courses({"k": None}, ["x"]), "clfs"),
     ("detection_times", lambda: ev.detection_times(np.array([0.5, 1.0]), np.array([0, 1])), "pred"),
     ("tick_time", lambda: ev.tick_time(_clf(), None), "run"),
     ("prune_online", lambda: prune_online(_clf(), (np.zeros(3),)), "data"),
+    ("FilteredSwitching", lambda: FilteredSwitching([("ice", "wave")], {}), "table"),
+    ("FilteredSwitching", lambda: FilteredSwitching({"ice": "gallop"}, {}), "gallop"),
+    ("FilteredSwitching", lambda: FilteredSwitching({"basalt": "wave"}, {}), "basalt"),
     (
-        "SwitchingController",
-        lambda: SwitchingController([("ice", "wave")], {"tripod": _clf()}),
-        "table",
-    ),
-    (
-        "SwitchingController",
-        lambda: SwitchingController({"ice": "gallop"}, {"tripod": _clf()}),
-        "gallop",
-    ),
-    (
-        "SwitchingController",
-        lambda: SwitchingController({"basalt": "wave"}, {"tripod": _clf()}),
-        "basalt",
-    ),
-    (
-        "SwitchingController",
-        lambda: SwitchingController({"ice": "wave"}, {"tripod": _clf(), "wave": 7}),
+        "FilteredSwitching",
+        lambda: FilteredSwitching({"ice": "wave"}, {"tripod": _clf(), "wave": 7}),
         "wave",
     ),
+    ("FilteredSwitching", lambda: FilteredSwitching({"ice": "wave"}, ["tripod"]), "classifiers"),
+    ("FilteredSwitching", lambda: FilteredSwitching({}, {"tripod": _clf()}), "table"),
     (
-        "SwitchingController",
-        lambda: SwitchingController({}, {"tripod": _clf()}, confirm=-2),
-        "confirm",
+        "FilteredSwitching",
+        lambda: FilteredSwitching({"ice": "wave"}, {"tripod": _clf()}, dwell=-2),
+        "dwell",
     ),
-    ("OracleController", lambda: OracleController({"ice": "wave"}, None), "layout"),
-    ("OracleController", lambda: OracleController({"ice": 3}, walk_layout("ice", 2.0)), "table"),
+    ("Oracle", lambda: Oracle({"ice": "wave"}, None), "layout"),
+    ("Oracle", lambda: Oracle({"ice": 3}, walk_layout("ice", 2.0)), "gait 3"),
 ]
 
 
@@ -356,7 +340,7 @@ def test_valid_input_of_other_types_still_works():
     for k in range(10):
         out = st.step(list(np.zeros(24)), np.float32(np.pi) if k % 2 else -np.pi)
     assert out is not None and st.forward(list(np.zeros(240))).shape == (14,)
-    SwitchingController({"ice": "wave"}, {"tripod": _clf(), "wave": _clf()}, confirm=np.int8(2))
+    FilteredSwitching({"ice": "wave"}, {"tripod": _clf(), "wave": _clf()}, dwell=np.float32(2))
 
 
 # ---- courses: the ground under the path, checked exactly ---------------------------------------
@@ -455,7 +439,7 @@ def test_simulate_course_checks_controller_options_and_layout(layout):
     with pytest.raises(TypeError, match="keep_trajectory"):
         simulate_course(layout, 0, keep_trajectory=None)
     other = walk_layout("carpet", 1.0, heading=0.3)  # the same ground, another heading
-    with pytest.raises(ValueError, match="another layout"):
-        simulate_course(other, 0, controller=OracleController({"carpet": "wave"}, layout))
+    with pytest.raises(ValueError, match="knows the course"):
+        simulate_course(other, 0, controller=Oracle({"carpet": "wave"}, layout))
     run = simulate_course(layout, 0, controller=_Returns(np.int64(1)), keep_trajectory=False)
     assert run.gaits == ("tripod", "tetrapod") and (run.gait_index[1:] == 1).all()

@@ -73,14 +73,15 @@ def test_realistic_runs_and_the_online_comparison(monkeypatch, tmp_path):
 
 
 @pytest.mark.slow
-def test_gait_costs(monkeypatch, tmp_path):
-    from thesislib.experiments.gait.choice import gait_budget, gait_costs
+def test_gait_walk_batch(monkeypatch, tmp_path):
+    from thesislib.experiments.gait.walks import walk_batch
 
-    budget = replace(gait_budget("quick"), cost_duration=3.0)
-    a, b = _twice(
-        monkeypatch, tmp_path, lambda: gait_costs(budget, ("tripod", "wave"), ("ice", "rock"))
-    )
-    assert len(a) == 4
+    def compute():
+        b = walk_batch(["tripod", "wave", "tripod"], "rock", [1, 2, 3], 2.0)
+        return b.metrics
+
+    a, b = _twice(monkeypatch, tmp_path, compute)
+    assert len(a) == 3
     _same_frames(a, b)
 
 
