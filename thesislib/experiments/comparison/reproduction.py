@@ -122,7 +122,11 @@ _KITT_THESIS = "kitt_nn, N(0, 1) (thesis)"
 _KITT_DEFAULT = "kitt_nn, N(0, 1/n_in) (default)"
 
 _T53_REASONS = {
-    "accuracy": "another simulator (MuJoCo) and network init; notebook 09 measures what makes rows easier",
+    "accuracy": "the thesis's weak rows come from its code's protocol (angles scaled from "
+    "[-1.5, 1.5], lr 0.5 on the averaged gradient, 500 epochs, the last one tested, a 70/10/20 "
+    "file-order split, foot datasets reading the TC angles), not from its signals: that protocol "
+    "on the thesis's own recordings gives them back, ours scores higher there too (notebook 10, "
+    "table5.3_thesis_data); the simulators differ within 20 % in the signal statistics (notebook 09)",
     "precision": "follows the accuracy",
     "recall": "follows the accuracy",
     "f1-score": "follows the accuracy",

@@ -288,8 +288,12 @@ def single_terrain_walks(
 
 def tick_time(clf: OnlineClassifier, run: CourseRun, repeat: int = 3) -> dict[str, float]:
     """Per-tick inference time (microseconds, best of ``repeat`` passes over the walk): the
-    network alone on a ready feature vector (``network_us``) and the whole tick, feature update
-    included (``tick_us``)."""
+    network alone on a ready feature vector (``network_us``), the tick with its feature update
+    (``tick_us``) and the whole tick a robot runs: feature update, network and the HMM filter's
+    update (``whole_us``; :class:`~thesislib.experiments.online.filtering.TerrainFilter` at
+    :data:`~thesislib.experiments.online.filtering.HAZARD_PER_MIN`)."""
+    from .filtering import HAZARD_PER_MIN, TerrainFilter, evidence_weight, hazard_per_tick
+
     check_type(clf, "clf", OnlineClassifier)
     check_type(run, "run", CourseRun)
     repeat = check_count(repeat, "repeat", hint="passes over the walk")
@@ -297,7 +301,8 @@ def tick_time(clf: OnlineClassifier, run: CourseRun, repeat: int = 3) -> dict[st
     phase = run.phase
     F = sliding_features(ch, phase, clf.window, clf.n_bins)
     F = F[np.isfinite(F).all(axis=1)]
-    best_net, best_tick = np.inf, np.inf
+    best_net, best_tick, best_whole = np.inf, np.inf, np.inf
+    hazard, evidence = hazard_per_tick(HAZARD_PER_MIN), evidence_weight(clf.window)
     for _ in range(repeat):
         st = clf.stepper()
         t0 = time.perf_counter()
@@ -309,4 +314,12 @@ def tick_time(clf: OnlineClassifier, run: CourseRun, repeat: int = 3) -> dict[st
         for row, ph in zip(ch, phase, strict=True):
             st.step(row, ph)
         best_tick = min(best_tick, (time.perf_counter() - t0) / len(ch))
-    return {"network_us": best_net * 1e6, "tick_us": best_tick * 1e6}
+        st = clf.stepper()
+        filt = TerrainFilter(len(TERRAIN_NAMES), hazard, evidence)
+        t0 = time.perf_counter()
+        for row, ph in zip(ch, phase, strict=True):
+            out = st.step(row, ph)
+            if out is not None:
+                filt.update(np.clip(out, 1e-12, None))
+        best_whole = min(best_whole, (time.perf_counter() - t0) / len(ch))
+    return {"network_us": best_net * 1e6, "tick_us": best_tick * 1e6, "whole_us": best_whole * 1e6}

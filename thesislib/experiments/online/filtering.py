@@ -69,6 +69,9 @@ def evidence_weight(window_ticks: int) -> float:
     return 1.0 / int(window_ticks)
 
 
+_sum, _min = np.add.reduce, np.minimum.reduce
+
+
 class TerrainFilter:
     """Recursive Bayes (HMM forward) filter over per-tick class outputs (module docstring).
 
@@ -108,20 +111,28 @@ class TerrainFilter:
     def update(self, outputs) -> np.ndarray:
         """One tick: predict with the hazard, weigh by ``outputs`` (n_classes,), renormalise.
         Returns the belief (a view; copy it to keep it)."""
-        p = np.asarray(outputs, dtype=float)
+        p = outputs
+        if type(p) is not np.ndarray or p.dtype != np.float64:
+            p = np.asarray(p, dtype=float)
         if p.shape != (self.n_classes,):
             raise ValueError(f"outputs must have shape ({self.n_classes},), got {p.shape}")
-        if not np.isfinite(p).all():
-            raise ValueError(f"outputs must be finite, got {p}")
-        if (p < 0).any():
-            raise ValueError(f"outputs must be >= 0, got {p}")
-        b = self.belief_
-        h = self.hazard
-        prior = (1.0 - h) * b + h * (1.0 - b) / (self.n_classes - 1)
-        like = np.maximum(p / max(p.sum(), 1e-300), self.floor) ** self.evidence
-        post = prior * like
-        self.belief_ = post / post.sum()
-        return self.belief_
+        total = _sum(p)  # the ufuncs' reduce: a third of .sum()'s call overhead on 14 values
+        if not (_min(p) >= 0.0 and total < np.inf):  # NaN fails both comparisons
+            what = "finite" if not np.isfinite(p).all() else ">= 0"
+            raise ValueError(f"outputs must be {what}, got {p}")
+        h, n = self.hazard, self.n_classes
+        # prior (1 - h) b + h (1 - b) / (n - 1), as one scale and one shift
+        post = self.belief_ * (1.0 - h - h / (n - 1))
+        post += h / (n - 1)
+        # likelihood max(p / sum, floor) ** evidence; the constant 1 / sum ** evidence cancels
+        # in the normalisation, so the outputs are floored at floor x sum instead
+        like = np.maximum(p, self.floor * max(float(total), 1e-300))
+        if self.evidence != 1.0:
+            np.power(like, self.evidence, out=like)
+        post *= like
+        post *= 1.0 / _sum(post)
+        self.belief_ = post
+        return post
 
     def filter(self, outputs) -> np.ndarray:
         """Beliefs (n_ticks, n_classes) of a whole walk's outputs (n_ticks, n_classes); rows of
