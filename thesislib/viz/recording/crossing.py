@@ -22,9 +22,65 @@ from .gait import (
     _terrain_colour,
     sim_time,
 )
-from .rrd import blueprint, check_rrd_path, follow_view_3d, recording, send_series, series_view
+from .rrd import (
+    blueprint,
+    check_rrd_path,
+    follow_view_3d,
+    palette_overrides,
+    recording,
+    send_series,
+    send_series_with_gaps,
+    series_view,
+    time_axis,
+    view_height_px,
+)
 
-__all__ = ["record_crossing"]
+__all__ = ["record_crossing", "TRUE_RGBA8", "PREDICTED_RGB8"]
+
+TRUE_RGBA8 = np.array([40, 40, 40, 150], dtype=np.uint8)
+"""The true terrain's colour: a thick, half-transparent dark grey band."""
+TRUE_WIDTH = 9.0  # UI points: the predicted dots (6 points across) sit inside it when right
+PREDICTED_RGB8 = np.array([255, 127, 14], dtype=np.uint8)
+"""The prediction's colour (dots, confidence line, 3D label): bright orange."""
+LABEL_HEIGHT = 0.25  # m above the trunk's centre
+
+
+def _course_text(run, classifier) -> str:
+    """The course panel (markdown): the terrain index legend first, compact, then the course."""
+    from ...terrains import TERRAIN_NAMES
+
+    index = " · ".join(f"**{k}** {t}" for k, t in enumerate(TERRAIN_NAMES))
+    about = (
+        f"classifier: {classifier.network.live_structure()} ({classifier.n_synapses} "
+        f"synapses), window {classifier.window} ticks, channels {classifier.channel_set}"
+        if classifier is not None
+        else "predictions: given (one classifier per gait)"
+    )
+    gaits = " · ".join(f"**{k}** {g}" for k, g in enumerate(run.gaits))
+    return (
+        f"terrain index: {index}\n\n"
+        f"patches: {' → '.join(run.layout.terrains)} (course seed {run.seed})\n\n"
+        f"gait index: {gaits}\n\n{about}"
+    )
+
+
+def _now_lines(run, pred, conf, gait_index, probs_label: str) -> list[str]:
+    """Per tick (markdown): the true terrain, the prediction with its confidence, the gait."""
+    from ...terrains import TERRAIN_NAMES
+
+    out = []
+    for k, (t, p) in enumerate(zip(run.truth, pred, strict=True)):
+        true = TERRAIN_NAMES[t] if t >= 0 else "none"
+        if p >= 0:
+            right = "right" if p == t else "wrong"
+            guess = f"{TERRAIN_NAMES[p]} ({conf[k]:.2f}, {right})"
+        else:
+            guess = "none yet" if not (pred[:k] >= 0).any() else "none (gap)"
+        line = f"**true:** {true}  \n**{probs_label}:** {guess}"
+        if len(run.gaits) > 1:
+            line += f"  \n**gait:** {run.gaits[gait_index[k]]}"
+        out.append(line)
+    return out
 
 
 def record_crossing(
@@ -36,6 +92,7 @@ def record_crossing(
     probs=None,
     probs_label: str = "predicted",
     power: dict | None = None,
+    title: str | None = None,
 ):
     """Record a :class:`~thesislib.sim.walk.CourseRun` and a classifier's predictions.
 
@@ -57,12 +114,19 @@ def record_crossing(
     power : dict of str -> ndarray (n_ticks,), optional
         Power drawn per tick (W) by name (e.g. the servos' copper loss, mechanical power, idle
         power and their total), logged as ``power/<name>`` in one plot.
+    title : str, optional
+        The 3D view's title; default ``"walk across patches: online classifier"``, or with
+        ``probs_label`` other than ``"predicted"`` ``"gait switching mission: <label> and gait"``.
 
-    Logged: ``world/patches/<i>_<terrain>`` (static meshes), ``world/robot/...`` (bodies per
-    physics step), ``terrain/true`` and ``terrain/predicted`` (terrain index, 10 Hz, names in
-    ``terrain/legend``), ``terrain/confidence`` (0-1), ``terrain/log`` (text per event:
-    boundaries, changes of the prediction, gait switches), when the walk switched gaits,
-    ``gait/index`` (index into ``run.gaits``, named in the legend), and ``power/<name>``.
+    Logged: ``world/patches/<i>_<terrain>`` (static meshes, labelled), ``world/robot/...``
+    (bodies per physics step), ``world/label`` (per tick, above the trunk: the terrain under it
+    and the prediction), ``terrain/true`` and ``terrain/predicted`` (terrain index, 10 Hz,
+    names in ``terrain/legend``; drawn as a grey band and orange dots), ``terrain/now`` (per
+    tick: true and predicted terrain by name), ``terrain/confidence`` (0-1; an empty row at
+    the start of every gap without a prediction, so the line breaks there), ``terrain/log``
+    (text per event: boundaries, changes of the prediction, gait switches), when the walk
+    switched gaits, ``gait/index`` (index into ``run.gaits``, named in the legend), and
+    ``power/<name>``. All stacked plots show the same time range (0 to the walk's end).
 
     Returns
     -------
@@ -89,6 +153,7 @@ def record_crossing(
     conf = np.where(ok, np.nan_to_num(probs).max(axis=1), np.nan)
     model = run.model
     layout = run.layout
+    md = "text/markdown"
     with recording("thesislib_crossing", path, recording_id or f"crossing-{run.seed}") as rec:
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for i, patch in enumerate(layout.patches):
@@ -105,21 +170,10 @@ def record_crossing(
                 rr.Points3D([centre], labels=[patch.terrain], radii=0.005),
                 static=True,
             )
-        legend = "\n".join(f"{k}: {t}" for k, t in enumerate(TERRAIN_NAMES))
         gi = run.gait_index if run.gait_index is not None else np.zeros(len(run.truth), int)
         switched = len(run.gaits) > 1
-        about = (
-            f"classifier: {classifier.network.live_structure()} ({classifier.n_synapses} "
-            f"synapses), window {classifier.window} ticks, channels {classifier.channel_set}\n"
-            if classifier is not None
-            else "predictions: given (one classifier per gait)\n"
-        )
-        gait_legend = "\n".join(f"gait {k}: {g}" for k, g in enumerate(run.gaits))
-        info = (
-            f"course seed {run.seed}; patches: {' -> '.join(layout.terrains)}\n{about}"
-            f"{gait_legend}\nterrain indices:\n{legend}"
-        )
-        rec.log("terrain/legend", rr.TextDocument(info), static=True)
+        rec.log("terrain/legend", rr.TextDocument(_course_text(run, classifier), media_type=md),
+                static=True)  # fmt: skip
         body_entity = _body_entities(model)
         geoms = _log_geoms(rec, model, body_entity)
         xpos, xquat = _body_poses(model, run.qpos)
@@ -127,65 +181,103 @@ def record_crossing(
         fwd = _quat_rotate(xquat[0, trunk], [1.0, 0.0, 0.0])
         fwd = np.array([fwd[0], fwd[1], 0.0]) / max(float(np.hypot(fwd[0], fwd[1])), 1e-9)
         left = np.array([-fwd[1], fwd[0], 0.0])
+        if title is None:
+            title = (
+                "walk across patches: online classifier"
+                if probs_label == "predicted"
+                else f"gait switching mission: {probs_label} and gait"
+            )
         view = follow_view_3d(
             geoms[trunk][0],
             origin="world",
-            name="AMOS II crossing terrain patches (camera follows the trunk)",
+            name=title,
             target=xpos[0, trunk],
             view_from=-1.0 * fwd + 0.6 * left + np.array([0.0, 0.0, 0.7]),
         )
         truth_v = run.truth.astype(float)
         pred_v = pred.astype(float)
         pred_v[pred < 0] = np.nan
+        t_ticks = np.rint(run.time * 1e9).astype(np.int64)
+        axis_x = time_axis(int(t_ticks[-1]))  # every stacked plot: t = 0 to the walk's end
+        shares = [3, 2, *([2] * (int(switched) + int(bool(power))))]
+        height = [view_height_px((k, sum(shares))) for k in shares]
         terrain_view = series_view(
             "terrain",
             f"terrain: true vs {probs_label}",
-            "index, see the legend",
+            "index, names in the course panel",
             values=[truth_v, np.nan_to_num(pred_v, nan=0.0)],
             contents=["+ /terrain/true", "+ /terrain/predicted"],
+            height_px=height[0],
+            axis_x=axis_x,
             overrides={
-                "/terrain/true": rr.SeriesLines(names="true", widths=3.0).visualizer(),
+                "/terrain/true": rr.SeriesLines(
+                    names="true (band)", colors=[TRUE_RGBA8], widths=TRUE_WIDTH
+                ).visualizer(),
                 "/terrain/predicted": rr.SeriesPoints(
-                    names=probs_label, markers="circle", marker_sizes=2.0
+                    names=f"{probs_label} (dots)",
+                    colors=[PREDICTED_RGB8],
+                    markers="circle",
+                    marker_sizes=3.0,
                 ).visualizer(),
             },
         )
+        conf_name = "confidence" if probs_label == "predicted" else f"{probs_label} of the winner"
         conf_view = series_view(
             "terrain/confidence",
-            "confidence" if probs_label == "predicted" else f"{probs_label} of the winner",
+            conf_name,
             "winning share, 0-1",
             values=[np.nan_to_num(conf, nan=0.0)],
+            height_px=height[1],
+            axis_x=axis_x,
+            overrides={
+                "/terrain/confidence": rr.SeriesLines(
+                    names=conf_name, colors=[PREDICTED_RGB8]
+                ).visualizer()
+            },
         )
-        gait_views = []
+        plots = [terrain_view, conf_view]
         if switched:
-            gait_views = [
+            plots.append(
                 series_view(
-                    "gait", "gait", "index into the course's gaits", values=[gi.astype(float)]
+                    "gait",
+                    "gait",
+                    "index into the course's gaits",
+                    values=[gi.astype(float)],
+                    height_px=height[2],
+                    axis_x=axis_x,
+                    overrides=palette_overrides(["/gait/index"], ["gait index"], offset=2),
                 )
-            ]
+            )
         if power:
-            gait_views.append(
+            plots.append(
                 series_view(
                     "power",
                     "power drawn by the servos",
                     "W",
                     values=list(power.values()),
                     contents=[f"+ /power/{k}" for k in power],
-                    overrides={f"/power/{k}": rr.SeriesLines(names=k).visualizer() for k in power},
+                    height_px=height[-1],
+                    axis_x=axis_x,
+                    overrides=palette_overrides([f"/power/{k}" for k in power], list(power)),
                 )
             )
         rec.send_blueprint(
             blueprint(
                 rrb.Horizontal(
-                    view,
                     rrb.Vertical(
-                        terrain_view,
-                        conf_view,
-                        *gait_views,
-                        rrb.TextLogView(origin="terrain/log", name="events"),
-                        rrb.TextDocumentView(origin="terrain/legend", name="course"),
-                        row_shares=[3, 2, *([2] * len(gait_views)), 2, 2],
+                        view,
+                        rrb.Horizontal(
+                            rrb.TextLogView(origin="terrain/log", name="events"),
+                            rrb.Vertical(
+                                rrb.TextDocumentView(origin="terrain/now", name="now"),
+                                rrb.TextDocumentView(origin="terrain/legend", name="course"),
+                                row_shares=[1, 2],
+                            ),
+                            column_shares=[3, 2],
+                        ),
+                        row_shares=[3, 2],
                     ),
+                    rrb.Vertical(*plots, row_shares=shares),
                     column_shares=[3, 2],
                 ),
                 timeline="sim_time",
@@ -194,15 +286,33 @@ def record_crossing(
         t_ns = np.rint(np.arange(1, len(run.qpos) + 1) * float(model.opt.timestep) * 1e9)
         t_ns = t_ns.astype(np.int64)
         _send_bodies(rec, body_entity, t_ns, xpos, xquat)
-        t_ticks = np.rint(run.time * 1e9).astype(np.int64)
         send_series(rec, "terrain/true", sim_time, t_ticks, truth_v)
         has = np.isfinite(pred_v)
         send_series(rec, "terrain/predicted", sim_time, t_ticks[has], pred_v[has])
-        send_series(rec, "terrain/confidence", sim_time, t_ticks[has], conf[has])
+        send_series_with_gaps(rec, "terrain/confidence", sim_time, t_ticks, conf)
         if switched:
             send_series(rec, "gait/index", sim_time, t_ticks, gi.astype(float))
         for k, v in power.items():
             send_series(rec, f"power/{k}", sim_time, t_ticks, v)
+        now = _now_lines(run, pred, conf, gi, probs_label)
+        rec.send_columns(
+            "terrain/now",
+            indexes=[sim_time(t_ticks)],
+            columns=rr.TextDocument.columns(text=now, media_type=[md] * len(now)),
+        )
+        # the label above the robot: the terrain under the trunk and the prediction
+        step = np.clip(np.searchsorted(t_ns, t_ticks), 0, len(t_ns) - 1)
+        above = xpos[step, trunk] + np.array([0.0, 0.0, LABEL_HEIGHT])
+        rec.send_columns(
+            "world/label",
+            indexes=[sim_time(t_ticks)],
+            columns=rr.Points3D.columns(
+                positions=above,
+                labels=[n.replace("**", "").replace("  \n", " | ") for n in now],
+                radii=np.full(len(t_ticks), 0.004),
+                colors=np.tile(PREDICTED_RGB8, (len(t_ticks), 1)),
+            ),
+        )
         for k in range(len(run.truth)):
             events = []
             if k and run.truth[k] != run.truth[k - 1] and run.truth[k] >= 0:
@@ -213,8 +323,10 @@ def record_crossing(
             if pred[k] >= 0 and (k == 0 or pred[k] != pred[k - 1]):
                 right = "right" if pred[k] == run.truth[k] else "wrong"
                 events.append(
-                    (f"prediction: {TERRAIN_NAMES[pred[k]]} ({conf[k]:.2f}, {right})", "INFO")
+                    (f"{probs_label}: {TERRAIN_NAMES[pred[k]]} ({conf[k]:.2f}, {right})", "INFO")
                 )
+            elif pred[k] < 0 and k and pred[k - 1] >= 0:
+                events.append((f"{probs_label}: none (no prediction)", "INFO"))
             if k and gi[k] != gi[k - 1]:
                 events.append(
                     (f"gait switch: {run.gaits[gi[k - 1]]} -> {run.gaits[gi[k]]}", "WARN")

@@ -12,7 +12,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .rrd import blueprint, check_rrd_path, follow_view_3d, recording, send_series, series_view
+from .rrd import (
+    blueprint,
+    check_rrd_path,
+    follow_view_3d,
+    palette_overrides,
+    recording,
+    send_series,
+    series_view,
+    view_height_px,
+)
 
 __all__ = ["record_gait"]
 
@@ -27,6 +36,26 @@ _GROUP_TITLE = {
 ANGLE_UNIT = "lpzrobots units, ±1 = joint limits"
 CONTACT_UNIT = "0-1, scaled foot penetration"
 CPG_UNIT = "tanh activation, -1..1"
+OVERLAP_TOL = 0.06
+"""Joint-angle curves closer than this everywhere (lpzrobots units; about 3 px on the plot)
+are drawn as one curve whose legend entry names every leg on it (:func:`overlapping_legs`)."""
+_TAB_BAR_PX = 24
+
+
+def overlapping_legs(curves, tol: float = OVERLAP_TOL) -> list[list[int]]:
+    """Groups of curves that lie on one another (max. absolute difference below ``tol`` to
+    the group's first curve), in order: in a tripod gait the three legs of a tripod move
+    alike, so six joint-angle curves are two visible ones."""
+    curves = [np.asarray(c, dtype=float) for c in curves]
+    groups: list[list[int]] = []
+    for j, c in enumerate(curves):
+        for g in groups:
+            if np.nanmax(np.abs(curves[g[0]] - c)) < tol:
+                g.append(j)
+                break
+        else:
+            groups.append([j])
+    return groups
 
 
 def _sensor_entity(name: str) -> str:
@@ -189,23 +218,57 @@ def _gait_blueprint(terrain: str, track: str, start, heading, values, cpg):
         view_from=-1.0 * fwd + 0.6 * left + np.array([0.0, 0.0, 0.7]),
     )
     cols = {g: [] for g in (*_SENSOR_GROUP.values(), "foot_contact")}
+    names = {g: [] for g in cols}
     for j, name in enumerate(SENSOR_NAMES):
         group = _sensor_entity(name).removeprefix("sensors/").rsplit("/", 1)[0]
         cols[group].append(values[:, j])
-    angles = [
-        series_view(f"sensors/{g}", _GROUP_TITLE[g], ANGLE_UNIT, values=cols[g])
-        for g in _SENSOR_GROUP.values()
-    ]
+        names[group].append(name)
+    shares = [3, 3, 2]
+    height = [view_height_px((k, sum(shares))) for k in shares]
+    angles = []
+    for g in _SENSOR_GROUP.values():
+        groups = overlapping_legs(cols[g])
+        shown = [names[g][grp[0]] for grp in groups]
+        labels = [
+            names[g][grp[0]]
+            + (f" (≈ {', '.join(names[g][i] for i in grp[1:])})" if len(grp) > 1 else "")
+            for grp in groups
+        ]
+        hidden = [names[g][i] for grp in groups for i in grp[1:]]
+        angles.append(
+            series_view(
+                f"sensors/{g}",
+                _GROUP_TITLE[g],
+                ANGLE_UNIT,
+                values=[cols[g][grp[0]] for grp in groups],
+                height_px=height[0] - _TAB_BAR_PX,
+                contents=["+ $origin/**", *(f"- /sensors/{g}/{n}" for n in hidden)],
+                overrides=palette_overrides([f"/sensors/{g}/{n}" for n in shown], labels),
+            )
+        )
+    contact_entities = [f"/sensors/foot_contact/{n}" for n in names["foot_contact"]]
     contacts = series_view(
-        "sensors/foot_contact", "foot contact", CONTACT_UNIT, values=cols["foot_contact"]
+        "sensors/foot_contact",
+        "foot contact",
+        CONTACT_UNIT,
+        values=cols["foot_contact"],
+        height_px=height[1],
+        overrides=palette_overrides(contact_entities, names["foot_contact"]),
     )
-    cpg_view = series_view("cpg", "CPG output", CPG_UNIT, values=[cpg[:, 0], cpg[:, 1]])
+    cpg_view = series_view(
+        "cpg",
+        "CPG output",
+        CPG_UNIT,
+        values=[cpg[:, 0], cpg[:, 1]],
+        height_px=height[2],
+        overrides=palette_overrides(["/cpg/o1", "/cpg/o2"], ["o1", "o2"]),
+    )
     return blueprint(
         rrb.Horizontal(
             rrb.Vertical(
                 view, rrb.TextDocumentView(origin="run/info", name="run"), row_shares=[4, 1]
             ),
-            rrb.Vertical(rrb.Tabs(*angles), contacts, cpg_view, row_shares=[3, 3, 2]),
+            rrb.Vertical(rrb.Tabs(*angles), contacts, cpg_view, row_shares=shares),
             column_shares=[3, 2],
         ),
         timeline="sim_time",

@@ -45,11 +45,41 @@ __all__ = [
     "series_view",
     "legend_room",
     "fixed_view_2d",
+    "PALETTE_RGB8",
+    "palette_overrides",
+    "time_axis",
+    "send_series_with_gaps",
+    "view_height_px",
 ]
 
 COLLAPSE_PANELS = True
 """Every recording's blueprint collapses the blueprint and selection panels and shows the
 simplified time panel (:func:`blueprint`), so that the views get the whole window."""
+
+PALETTE_RGB8 = np.array(
+    [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+        [140, 86, 75],
+        [227, 119, 194],
+        [127, 127, 127],
+        [188, 189, 34],
+        [23, 190, 207],
+    ],
+    dtype=np.uint8,
+)
+"""Matplotlib's ``tab10`` qualitative palette (RGB, uint8): series drawn in one plot take its
+colours in order (:func:`palette_overrides`), so no two of them share a colour (rerun's own
+colours come from a hash of the entity path and can coincide)."""
+
+SCREEN_PX = (1366, 768)
+"""The smallest screen the layouts are sized for (width, height in pixels)."""
+_CHROME_PX = 110  # the viewer's top bar, the simplified time panel and the view's title
+_LEGEND_LINE_PX = 18  # one legend entry's height
+_LEGEND_MARGIN_PX = 24  # the legend box's padding and its gap to the frame
 
 
 def check_rrd_path(path: str | Path) -> Path:
@@ -101,13 +131,50 @@ def send_series(rec, entity: str, timeline, times, values) -> None:
     )
 
 
+def send_series_with_gaps(rec, entity: str, timeline, times, values) -> np.ndarray:
+    """A scalar series with gaps: NaN values are not sent, and the first time of every run of
+    NaNs after a value gets an empty row (a clear), so the viewer breaks the line there
+    instead of drawing a straight line across the gap.
+
+    Returns the times of the empty rows (the gaps' starts).
+    """
+    import rerun as rr
+
+    times = np.asarray(times)
+    values = np.asarray(values, dtype=float)
+    ok = np.isfinite(values)
+    starts = ~ok & np.concatenate([[False], ok[:-1]])  # a NaN right after a value
+    keep = ok | starts
+    rec.send_columns(
+        entity,
+        indexes=[timeline(times[keep])],
+        columns=rr.Scalars.columns(scalars=values[ok]).partition(ok[keep].astype(int)),
+    )
+    return times[starts]
+
+
+def _to_pandas(batch):
+    """A record batch as a DataFrame; columns pandas cannot convert (union types, such as a
+    time axis' range boundaries) become Python objects (``to_pylist``)."""
+    import pandas as pd
+
+    unions = [f.name for f in batch.schema if "union" in str(f.type)]
+    if not unions:
+        return batch.to_pandas()
+    keep = batch.drop_columns(unions)
+    df = keep.to_pandas()
+    for name in unions:
+        df[name] = pd.Series(batch.column(name).to_pylist(), index=df.index, dtype=object)
+    return df[[f.name for f in batch.schema]]
+
+
 def _frames(reader, store=None) -> dict:
     import pandas as pd
 
     frames: dict[str, list] = {}
     for chunk in reader.stream(store=store):
         batch = chunk.to_record_batch()
-        df = batch.to_pandas()
+        df = _to_pandas(batch)
         df = df.drop(columns=[c for c in df.columns if c.startswith("rerun.controls")])
         for c in df.columns:
             if str(batch.schema.field(c).type).startswith("duration"):
@@ -228,12 +295,26 @@ def follow_view_3d(
     return rrb.Spatial3DView(origin=origin, name=name, eye_controls=eye)
 
 
-def legend_room(values, n_entries: int, corner: str = "RightTop") -> tuple[float, float]:
+def view_height_px(*shares: tuple[float, float]) -> float:
+    """The height (pixels) of a view on a :data:`SCREEN_PX` screen, from its place in the
+    blueprint: ``shares`` are, from the outermost vertical container inwards, each container's
+    (row share of the view's branch, sum of the container's row shares)."""
+    h = float(SCREEN_PX[1] - _CHROME_PX)
+    for share, total in shares:
+        h *= share / total
+    return h
+
+
+def legend_room(
+    values, n_entries: int, corner: str = "RightTop", height_px: float | None = None
+) -> tuple[float, float]:
     """A y range for ``values`` that leaves the legend's corner free of data.
 
     The data fill the lower part of the axis (for a ``...Top`` corner; the upper part for a
-    ``...Bottom`` one); the rest, about 6 % of the axis per legend entry plus a margin (at most
-    half), is empty, so a legend of ``n_entries`` lines does not cover the curves.
+    ``...Bottom`` one); the rest is empty, so a legend of ``n_entries`` lines does not cover
+    the curves. Without ``height_px`` that is about 6 % of the axis per legend entry plus a
+    margin (at most half); with the plot's height in pixels (:func:`view_height_px`) it is the
+    legend's own height (18 px per entry and 24 px of margin, at most 70 %).
     """
     arrays = [values] if isinstance(values, np.ndarray) else list(values)
     v = np.concatenate([np.ravel(np.asarray(a, dtype=float)) for a in arrays] + [np.zeros(0)])
@@ -242,10 +323,50 @@ def legend_room(values, n_entries: int, corner: str = "RightTop") -> tuple[float
     span = hi - lo if hi > lo else max(abs(hi), 1.0)
     pad = 0.05 * span
     room = min(0.5, 0.08 + 0.06 * max(int(n_entries), 1))
+    if height_px is not None:
+        need = (_LEGEND_LINE_PX * max(int(n_entries), 1) + _LEGEND_MARGIN_PX) / float(height_px)
+        room = min(0.7, max(room, need))
     total = (span + 2 * pad) / (1 - room)
     if corner.lower().endswith("top"):
         return lo - pad, lo - pad + total
     return hi + pad - total, hi + pad
+
+
+def palette_overrides(series, names=None, kind: str = "lines", offset: int = 0) -> dict:
+    """Visualizer overrides giving each of ``series`` (full entity paths) its own colour of
+    :data:`PALETTE_RGB8`, in order from ``offset``.
+
+    ``names`` (one per series, optional) name them in the legend; ``kind`` is ``"lines"``
+    (``rr.SeriesLines``) or ``"points"`` (``rr.SeriesPoints``, circles).
+    """
+    import rerun as rr
+
+    series = list(series)
+    names = [None] * len(series) if names is None else list(names)
+    out = {}
+    for k, (entity, name) in enumerate(zip(series, names, strict=True)):
+        colour = PALETTE_RGB8[(offset + k) % len(PALETTE_RGB8)]
+        if kind == "lines":
+            vis = rr.SeriesLines(colors=[colour], names=name)
+        else:
+            vis = rr.SeriesPoints(colors=[colour], names=name, markers="circle", marker_sizes=3.0)
+        out[entity] = vis.visualizer()
+    return out
+
+
+def time_axis(t_end_ns: int, t_start_ns: int = 0):
+    """An ``rrb.TimeAxis`` showing ``sim_time`` from ``t_start_ns`` to ``t_end_ns`` (integer
+    nanoseconds): stacked plots given the same one share their time range, so their time
+    cursors line up (a series that starts late does not stretch its plot)."""
+    import rerun.blueprint as rrb
+
+    boundary = rrb.TimeRangeBoundary.absolute
+    return rrb.TimeAxis(
+        view_range=rrb.TimeRange(
+            start=boundary(nanos=int(t_start_ns)), end=boundary(nanos=int(t_end_ns))
+        ),
+        zoom_lock=False,
+    )
 
 
 def series_view(
@@ -258,6 +379,8 @@ def series_view(
     corner: str = "RightTop",
     overrides: dict | None = None,
     contents=None,
+    height_px: float | None = None,
+    axis_x=None,
 ):
     """A time series view of the series under ``origin``, titled ``"{name} ({unit})"``.
 
@@ -267,17 +390,21 @@ def series_view(
     paths (``"/pruning/accuracy/rejected"``) to visualizers (``rr.SeriesPoints(...).visualizer()``),
     for series names, markers and colours that stay out of the logged data; ``contents`` is
     the view's query (default ``"$origin/**"``; e.g. ``["+ $origin/**", "- /path/left/out"]``).
+    ``height_px`` (the plot's height, :func:`view_height_px`) sizes the legend's room in pixels
+    (:func:`legend_room`); ``axis_x`` is the time axis (:func:`time_axis`: one shared range
+    for stacked plots).
     """
     import rerun.blueprint as rrb
 
     axis_y = None
     if values is not None:
         n = len(values) if n_entries is None else n_entries
-        axis_y = rrb.ScalarAxis(range=legend_room(values, n, corner))
+        axis_y = rrb.ScalarAxis(range=legend_room(values, n, corner, height_px))
     return rrb.TimeSeriesView(
         origin=origin,
         name=f"{name} ({unit})",
         plot_legend=rrb.PlotLegend(corner=corner, visible=True),
+        axis_x=axis_x,
         axis_y=axis_y,
         overrides=overrides,
         contents=contents if contents is not None else "$origin/**",
