@@ -108,7 +108,9 @@ def test_pruning_recording_round_trip(tmp_path):
     n = len(result.history)
     left = rec["/pruning/synapses/synapses_left"]
     assert list(left["pruning_step"]) == list(range(n))
-    np.testing.assert_array_equal(logged(left, "Scalars:scalars"), result.history["synapses left"])
+    np.testing.assert_allclose(  # plotted as log10 of the count
+        10 ** logged(left, "Scalars:scalars"), result.history["synapses left"], rtol=1e-9
+    )
     drawn = rec["/network/synapses"]["LineStrips2D:strips"]
     assert [len(s) for s in drawn] == [net.n_synapses for net in steps]
     assert steps[-1].n_synapses == result.network.n_synapses  # the last drawing is the minimum
@@ -222,18 +224,28 @@ def _views(bp) -> dict:
     return views
 
 
-def _series_under(rec, origin: str) -> dict:
-    return {
-        k: _scalar(v)
+def _series_under(rec, origin: str, view=None) -> dict:
+    """The series under ``origin`` (without those the view's query leaves out)."""
+    out = {
+        k: _gappy_scalar(v)
         for k, v in rec.items()
-        if k.startswith(f"/{origin}/") and "Scalars:scalars" in v
+        if (k.startswith(f"/{origin}/") or k == f"/{origin}") and "Scalars:scalars" in v
     }
+    if view is not None and "ViewContents" in view:
+        query = _first(view["ViewContents"], "ViewContents:query")
+        out = {k: v for k, v in out.items() if f"- {k}" not in list(query)}
+    return out
+
+
+def _gappy_scalar(df):
+    """Scalars of a series with empty rows (clears): NaN there."""
+    return np.array([v[0] if len(v) else np.nan for v in df["Scalars:scalars"]])
 
 
 def _assert_legend_off_the_curves(rec, view):
     """The y range leaves the legend's corner free: all data below (top corner) or above
     (bottom corner) the share of the axis a legend of that many lines needs (5 % each)."""
-    series = _series_under(rec, view["origin"])
+    series = _series_under(rec, view["origin"], view)
     assert series, view["name"]
     legend = view["PlotLegend"]
     assert bool(_first(legend, "PlotLegend:visible")[0]), view["name"]
@@ -241,6 +253,7 @@ def _assert_legend_off_the_curves(rec, view):
     assert "ScalarAxis" in view, f"{view['name']}: no y range, the legend covers the curves"
     lo, hi = _first(view["ScalarAxis"], "ScalarAxis:range")[0]
     data = np.concatenate(list(series.values()))
+    data = data[np.isfinite(data)]
     need = 0.05 * len(series) * (hi - lo)
     if corner in (1, 2):
         assert data.max() <= hi - need and data.min() >= lo, view["name"]
@@ -428,7 +441,7 @@ def test_pruning_view_marks_accepted_and_rejected_steps(tmp_path):
     ]
     views = _views(bp)
     names = {v["origin"]: v["name"] for v in views.values()}
-    assert names["pruning/synapses"] == "synapses left (count)"
+    assert names["pruning/synapses"] == "synapses left (log10 of the count)"
     assert names["pruning/neurons"] == "input neurons left (count)"
     assert names["pruning/accuracy"] == "accuracy (fraction correct)"
     assert {v["class"] for v in views.values() if v["origin"] == "pruning/log"} == {"TextLog"}

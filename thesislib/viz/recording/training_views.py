@@ -3,9 +3,10 @@
 - :func:`record_training` a network drawn as nodes and lines (``rr.LineStrips2D``, colour =
   weight sign, width = magnitude; :func:`thesislib.viz.network.network_lines`) per ``epoch``,
   beside accuracy and error curves; for 2-D inputs (XOR) also the data and the decision regions.
-- :func:`record_pruning` a pruning run on the ``pruning_step`` timeline: lines vanish as
-  synapses are removed, dead neurons disappear, Table 5.2's values as series, every step
-  marked accepted or rejected and written to a text log with the live structure.
+- :func:`record_pruning` (:mod:`~thesislib.viz.recording.pruning_views`, re-exported here) a
+  pruning run on the ``pruning_step`` timeline: lines vanish as synapses are removed, dead
+  neurons disappear, Table 5.2's values as series, every step marked accepted or rejected and
+  written to a text log with the live structure.
 - :func:`record_xor_views` both, for the XOR experiment of section 5.2.1.
 
 The drawing keeps neurons apart however many a layer has (radii scaled to the spacing, each
@@ -15,15 +16,22 @@ layer labelled with its live and total count) and the 2D views show a fixed regi
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from ..network import NEGATIVE_RGB8, POSITIVE_RGB8, alive_neurons, network_layout, network_lines
-from .rrd import blueprint, check_rrd_path, fixed_view_2d, recording, send_series, series_view
+from .rrd import (
+    blueprint,
+    check_rrd_path,
+    fixed_view_2d,
+    palette_overrides,
+    recording,
+    send_series,
+    series_view,
+)
 
-__all__ = ["record_training", "record_pruning", "record_xor_views", "NETWORK_BOUNDS"]
+__all__ = ["record_training", "record_xor_views", "NETWORK_BOUNDS"]
 
 _HEIGHT = 6.0  # network_layout's default frame: 10 wide, 6 high
 _LABEL_Y = _HEIGHT + 0.55  # layer labels under the columns (rerun's 2D y axis points down)
@@ -33,6 +41,12 @@ _XOR_BOUNDS = ((-1.0, 65.0), (-1.0, 65.0))  # the 64 x 64 decision image
 ACCURACY_UNIT = "fraction correct"
 ERROR_UNIT = "mean SSE per sample, Eq 3.7"
 COUNT_UNIT = "count"
+LOG_COUNT_UNIT = "log10 of the count"
+NEURON_UI_RADIUS = 5.0
+"""Radius (UI points, 10 px across whatever the zoom) of the neurons of a layer with at most
+:data:`MAX_UI_NEURONS` live neurons at least :data:`MIN_UI_GAP` apart."""
+MAX_UI_NEURONS = 20
+MIN_UI_GAP = 0.3  # scene units: about 15 px in the network view on a 1366 x 768 screen
 _ACCEPTED_RGB8 = np.array([30, 150, 60], dtype=np.uint8)
 _REJECTED_RGB8 = np.array([210, 40, 40], dtype=np.uint8)
 _GREY_RGB8 = np.array([120, 120, 120], dtype=np.uint8)
@@ -43,15 +57,27 @@ def _spacing(n: int) -> float:
 
 
 def neuron_radii(network) -> np.ndarray:
-    """Radius of each live neuron (in :func:`network_lines`'s order): 0.3 x its layer's spacing,
-    at most 0.08, so that neighbours never touch (100 hidden neurons stay 100 dots)."""
+    """Radius of each live neuron (in :func:`network_lines`'s order), per layer.
+
+    A layer of at most :data:`MAX_UI_NEURONS` live neurons whose nearest live neighbours are
+    at least :data:`MIN_UI_GAP` apart gets :data:`NEURON_UI_RADIUS` UI points (rerun's
+    negative radii: a fixed size on screen, not a speck when zoomed out); a denser one 0.3 x
+    the smallest gap between its live neurons (scene units, at most 0.08), so that neighbours
+    never touch (100 hidden neurons stay 100 dots).
+    """
+    import rerun as rr
+
     alive = alive_neurons(network)
-    return np.concatenate(
-        [
-            np.full(int(a.sum()), min(0.08, 0.3 * _spacing(n)))
-            for n, a in zip(network.structure, alive, strict=True)
-        ]
-    )
+    out = []
+    for n, a in zip(network.structure, alive, strict=True):
+        live = np.flatnonzero(a)
+        gap = float(np.diff(live).min()) * _spacing(n) if len(live) > 1 else np.inf
+        if len(live) <= MAX_UI_NEURONS and gap >= MIN_UI_GAP:
+            r = float(np.asarray(rr.Radius.ui_points(NEURON_UI_RADIUS)))
+        else:
+            r = min(0.08, 0.3 * gap)
+        out.append(np.full(len(live), r))
+    return np.concatenate(out)
 
 
 def _layer_labels(network) -> list[str]:
@@ -179,249 +205,32 @@ def record_training(
             views.append(fixed_view_2d("xor", "data and decision regions", *_XOR_BOUNDS))
         acc = [df["train_accuracy"].to_numpy(), df["val_accuracy"].to_numpy()]
         err = [df["train_error"].to_numpy(), df["val_error"].to_numpy()]
+        names = ["training", "validation"]
         plots = rrb.Vertical(
             # accuracy rises to the top: its legend goes below the curves, the error's above
             series_view(
-                "metrics/accuracy", "accuracy", ACCURACY_UNIT, values=acc, corner="RightBottom"
+                "metrics/accuracy",
+                "accuracy",
+                ACCURACY_UNIT,
+                values=acc,
+                corner="RightBottom",
+                overrides=palette_overrides(
+                    [f"/metrics/accuracy/{k}_accuracy" for k in ("train", "val")], names
+                ),
             ),
-            series_view("metrics/error", "error", ERROR_UNIT, values=err, corner="RightTop"),
+            series_view(
+                "metrics/error",
+                "error",
+                ERROR_UNIT,
+                values=err,
+                corner="RightTop",
+                overrides=palette_overrides(
+                    [f"/metrics/error/{k}_error" for k in ("train", "val")], names
+                ),
+            ),
         )
         rec.send_blueprint(blueprint(rrb.Horizontal(rrb.Vertical(*views), plots), timeline="epoch"))
     return df
-
-
-def _status(history) -> list[str]:
-    """Per history row: ``"initial"`` (step 0), ``"accepted"``, ``"rejected"`` or ``""``
-    (no ``retrained`` column)."""
-    import pandas as pd
-
-    if "retrained" not in history.columns:
-        return ["initial"] + [""] * (len(history) - 1)
-    out = []
-    for k, ok in enumerate(history["retrained"].astype("boolean")):
-        if k == 0:
-            out.append("initial")
-        elif pd.isna(ok):
-            out.append("")
-        else:
-            out.append("accepted" if bool(ok) else "rejected")
-    return out
-
-
-def _step_message(k: int, status: str, row, net) -> str:
-    """The text log line of pruning step ``k`` (``net`` = the network after the step)."""
-    import pandas as pd
-
-    live = [int(v) for v in net.live_structure()]
-    now = f"{live}, {int(net.n_synapses)} synapses"
-
-    def get(col):
-        v = row.get(col)
-        return None if v is None or (np.ndim(v) == 0 and pd.isna(v)) else v
-
-    if status == "initial":
-        acc = get("validation accuracy")
-        acc = f", validation accuracy {float(acc):.3f}" if acc is not None else ""
-        return f"step 0: trained dense network {now}{acc}"
-    head = f"step {k}"
-    if get("level") is not None:
-        head += f" (percentile level {float(get('level')):g})"
-    if status:
-        head += f": {status.upper()}"
-    cand = []
-    if get("synapses removed") is not None:
-        cand.append(f"removed {int(get('synapses removed'))} synapses")
-    if get("structure") is not None and get("synapses left") is not None:
-        cand.append(f"candidate {get('structure')} with {int(get('synapses left'))} synapses")
-    if get("validation accuracy") is not None:
-        acc = f"validation accuracy {float(get('validation accuracy')):.3f}"
-        if get("epochs to retrain") is not None:
-            acc += f" after {int(get('epochs to retrain'))} retraining epochs"
-        cand.append(acc)
-    if cand:
-        head += ": " + ", ".join(cand)
-    kept = {"accepted": "network now", "rejected": "network stays"}.get(status, "network")
-    return f"{head}; {kept} {now}"
-
-
-def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str = "pruning"):
-    """Record a pruning run: one network drawing per step on the ``pruning_step`` timeline.
-
-    Parameters
-    ----------
-    steps : sequence of FeedForwardNetwork
-        The network after each history row (step 0 = the trained dense net; after a rejected
-        step, the unchanged accepted one).
-    history : pandas.DataFrame
-        :func:`thesislib.pruning.prune`'s history; its numeric columns become series.
-    path : path of the ``.rrd`` file
-
-    Logged (``pruning_step`` timeline): the accepted network's drawing (``network/...``) and
-    live structure (``network/structure``); Table 5.2's candidate counts and accuracies
-    (``pruning/synapses/synapses_left``, ``pruning/neurons/input_neurons_left``,
-    ``pruning/accuracy/{after_pruning,validation,test}``) beside the accepted network's
-    (``pruning/synapses/accepted_net``, ``pruning/neurons/accepted_net``,
-    ``pruning/accuracy/accepted_net``); markers of the accepted and rejected steps
-    (``pruning/accuracy/accepted_step``, ``pruning/accuracy/rejected_step``,
-    ``pruning/synapses/rejected_step``); and one text log line per step saying whether it was
-    accepted or rejected, with the candidate's and the kept network's structure
-    (``pruning/log``, ``rr.TextLog``).
-
-    Returns
-    -------
-    pandas.DataFrame : the logged series (one row per step), and each step's ``status``
-    (``"initial"``, ``"accepted"``, ``"rejected"``).
-    """
-    import pandas as pd
-    import rerun as rr
-    import rerun.blueprint as rrb
-
-    if len(steps) != len(history):
-        raise ValueError(f"{len(steps)} networks for {len(history)} history rows")
-    path = check_rrd_path(path)
-    hist = history.reset_index(drop=True)
-    status = _status(hist)
-    with recording("thesislib_pruning", path, recording_id) as rec:
-        for k, net in enumerate(steps):
-            rec.set_time("pruning_step", sequence=k)
-            _log_network(rec, "network", net)
-            rec.log("network/structure", rr.TextDocument(str(net.live_structure())))
-            colour = {"accepted": _ACCEPTED_RGB8, "rejected": _REJECTED_RGB8}.get(status[k])
-            rec.log(
-                "pruning/log",
-                rr.TextLog(
-                    _step_message(k, status[k], hist.iloc[k], net),
-                    level="WARN" if status[k] == "rejected" else "INFO",
-                    color=colour,
-                ),
-            )
-        ps = lambda t: rr.TimeColumn("pruning_step", sequence=t)  # noqa: E731
-        steps_idx = np.arange(len(hist))
-        # Table 5.2's rows describe each step's candidate (accepted or not); the drawing is the
-        # network accepted after the step, whose size is logged beside them.
-        accepted_net = np.array([net.n_synapses for net in steps], dtype=float)
-        accepted_inputs = np.array([net.live_structure()[0] for net in steps], dtype=float)
-        logged = {
-            "accepted net synapses": accepted_net,
-            "accepted net input neurons": accepted_inputs,
-        }
-        send_series(rec, "pruning/synapses/accepted_net", ps, steps_idx, accepted_net)
-        send_series(rec, "pruning/neurons/accepted_net", ps, steps_idx, accepted_inputs)
-        series = {
-            "synapses/synapses_left": "synapses left",
-            "neurons/input_neurons_left": "input neurons left",
-            "accuracy/after_pruning": "accuracy after pruning",
-            "accuracy/validation": "validation accuracy",
-            "accuracy/test": "test accuracy",
-        }
-        values: dict[str, np.ndarray] = {}
-        for entity, col in series.items():
-            if col not in hist.columns:
-                continue
-            vals = hist[col].astype("Float64").to_numpy(dtype=float, na_value=np.nan)
-            values[entity] = vals
-            ok = np.isfinite(vals)
-            if ok.any():
-                send_series(rec, f"pruning/{entity}", ps, steps_idx[ok], vals[ok])
-                logged[col] = vals
-        if "retrained" in hist.columns:
-            logged["retrained"] = (
-                hist["retrained"].astype("Float64").to_numpy(dtype=float, na_value=np.nan)
-            )
-        accepted = np.array([s == "accepted" for s in status])
-        rejected = np.array([s == "rejected" for s in status])
-        val = values.get("accuracy/validation")
-        if val is not None:
-            # the accepted network's validation accuracy: the last accepted row's, carried on
-            kept, cur = np.empty(len(val)), val[0]
-            for k, v in enumerate(val):
-                cur = v if (k == 0 or accepted[k] or status[k] == "") else cur
-                kept[k] = cur
-            send_series(rec, "pruning/accuracy/accepted_net", ps, steps_idx, kept)
-            logged["accepted net validation accuracy"] = kept
-            for name, mask in (("accepted_step", accepted), ("rejected_step", rejected)):
-                if mask.any():
-                    send_series(rec, f"pruning/accuracy/{name}", ps, steps_idx[mask], val[mask])
-        left = values.get("synapses/synapses_left")
-        if left is not None and rejected.any():
-            send_series(
-                rec, "pruning/synapses/rejected_step", ps, steps_idx[rejected], left[rejected]
-            )
-        logged["status"] = status
-
-        def lines(name, colour=None):
-            return rr.SeriesLines(names=name, colors=colour).visualizer()
-
-        def points(name, colour, marker="circle", size=4.0):
-            return rr.SeriesPoints(
-                names=name, colors=colour, markers=marker, marker_sizes=size
-            ).visualizer()
-
-        rejected_marker = points("rejected step", _REJECTED_RGB8, "cross", 7.0)
-        syn_view = series_view(
-            "pruning/synapses",
-            "synapses left",
-            COUNT_UNIT,
-            values=[accepted_net] + ([left] if left is not None else []),
-            n_entries=3,
-            overrides={
-                "/pruning/synapses/accepted_net": lines("accepted network (drawn)"),
-                "/pruning/synapses/synapses_left": points("candidate (Table 5.2)", _GREY_RGB8),
-                "/pruning/synapses/rejected_step": rejected_marker,
-            },
-        )
-        inputs = values.get("neurons/input_neurons_left")
-        neuron_view = series_view(
-            "pruning/neurons",
-            "input neurons left",
-            COUNT_UNIT,
-            values=[accepted_inputs] + ([inputs] if inputs is not None else []),
-            n_entries=2,
-            overrides={
-                "/pruning/neurons/accepted_net": lines("accepted network (drawn)"),
-                "/pruning/neurons/input_neurons_left": points("candidate", _GREY_RGB8),
-            },
-        )
-        acc_values = [v for k, v in values.items() if k.startswith("accuracy/")]
-        acc_view = series_view(
-            "pruning/accuracy",
-            "accuracy",
-            ACCURACY_UNIT,
-            values=acc_values or None,
-            n_entries=5,
-            corner="RightBottom",
-            # the candidates' validation accuracy is drawn as the accepted / rejected markers
-            contents=["+ $origin/**", "- /pruning/accuracy/validation"],
-            overrides={
-                "/pruning/accuracy/accepted_net": lines("validation, accepted network"),
-                "/pruning/accuracy/accepted_step": points(
-                    "accepted step (validation)", _ACCEPTED_RGB8, "circle", 6.0
-                ),
-                "/pruning/accuracy/rejected_step": points(
-                    "rejected step (validation)", _REJECTED_RGB8, "cross", 7.0
-                ),
-                "/pruning/accuracy/after_pruning": points(
-                    "candidate before retraining", _GREY_RGB8, "diamond", 3.0
-                ),
-                "/pruning/accuracy/test": points("test, candidate", None, "square", 3.0),
-            },
-        )
-        rec.send_blueprint(
-            blueprint(
-                rrb.Horizontal(
-                    rrb.Vertical(
-                        fixed_view_2d(
-                            "network", "network accepted after the step", *NETWORK_BOUNDS
-                        ),
-                        rrb.TextLogView(origin="pruning/log", name="steps: accepted or rejected"),
-                        row_shares=[3, 2],
-                    ),
-                    rrb.Vertical(syn_view, neuron_view, acc_view, row_shares=[2, 1, 2]),
-                ),
-                timeline="pruning_step",
-            )
-        )
-    return pd.DataFrame(logged, index=pd.Index(steps_idx, name="pruning_step"))
 
 
 def record_xor_views(out: str | Path | None = None, seed: int = 0) -> list[Path]:
@@ -435,6 +244,7 @@ def record_xor_views(out: str | Path | None = None, seed: int = 0) -> list[Path]
     from ...config import recordings_dir
     from ...pruning import XOR_PROTOCOL, prune
     from ...xor_mnist import make_xor, train_val_test_split
+    from .pruning_views import record_pruning
 
     out = check_folder_path(out if out is not None else recordings_dir(), "out")
     X, y = make_xor(seed)
@@ -468,3 +278,12 @@ def record_xor_views(out: str | Path | None = None, seed: int = 0) -> list[Path]
     )
     record_pruning(steps, result.history, out / "xor_pruning.rrd")
     return [out / "xor_training.rrd", out / "xor_pruning.rrd"]
+
+
+def __getattr__(name: str):
+    # record_pruning lives in pruning_views (which draws with this module's helpers)
+    if name == "record_pruning":
+        from .pruning_views import record_pruning
+
+        return record_pruning
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

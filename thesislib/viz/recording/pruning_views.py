@@ -1,0 +1,282 @@
+"""Rerun view of a pruning run (the thesis's live GUI, section 3.3): :func:`record_pruning`.
+
+One network drawing per step on the ``pruning_step`` timeline (lines vanish as synapses are
+removed, dead neurons disappear; drawn with
+:mod:`~thesislib.viz.recording.training_views`' helpers), Table 5.2's values as series (synapse
+counts as log10), every step marked accepted or rejected and written to a text log with the
+live structure.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .rrd import (
+    PALETTE_RGB8,
+    blueprint,
+    check_rrd_path,
+    fixed_view_2d,
+    recording,
+    send_series,
+    series_view,
+)
+from .training_views import (
+    _ACCEPTED_RGB8,
+    _GREY_RGB8,
+    _REJECTED_RGB8,
+    ACCURACY_UNIT,
+    COUNT_UNIT,
+    LOG_COUNT_UNIT,
+    NETWORK_BOUNDS,
+    _log_network,
+)
+
+__all__ = ["record_pruning"]
+
+
+def _status(history) -> list[str]:
+    """Per history row: ``"initial"`` (step 0), ``"accepted"``, ``"rejected"`` or ``""``
+    (no ``retrained`` column)."""
+    import pandas as pd
+
+    if "retrained" not in history.columns:
+        return ["initial"] + [""] * (len(history) - 1)
+    out = []
+    for k, ok in enumerate(history["retrained"].astype("boolean")):
+        if k == 0:
+            out.append("initial")
+        elif pd.isna(ok):
+            out.append("")
+        else:
+            out.append("accepted" if bool(ok) else "rejected")
+    return out
+
+
+def _step_message(k: int, status: str, row, net) -> str:
+    """The text log line of pruning step ``k`` (``net`` = the network after the step)."""
+    import pandas as pd
+
+    live = [int(v) for v in net.live_structure()]
+    now = f"{live}, {int(net.n_synapses)} synapses"
+
+    def get(col):
+        v = row.get(col)
+        return None if v is None or (np.ndim(v) == 0 and pd.isna(v)) else v
+
+    if status == "initial":
+        acc = get("validation accuracy")
+        acc = f", validation accuracy {float(acc):.3f}" if acc is not None else ""
+        return f"step 0: trained dense network {now}{acc}"
+    head = f"step {k}"
+    if get("level") is not None:
+        head += f" (percentile level {float(get('level')):g})"
+    if status:
+        head += f": {status.upper()}"
+    cand = []
+    if get("synapses removed") is not None:
+        cand.append(f"removed {int(get('synapses removed'))} synapses")
+    if get("structure") is not None and get("synapses left") is not None:
+        cand.append(f"candidate {get('structure')} with {int(get('synapses left'))} synapses")
+    if get("validation accuracy") is not None:
+        acc = f"validation accuracy {float(get('validation accuracy')):.3f}"
+        if get("epochs to retrain") is not None:
+            acc += f" after {int(get('epochs to retrain'))} retraining epochs"
+        cand.append(acc)
+    if cand:
+        head += ": " + ", ".join(cand)
+    kept = {"accepted": "network now", "rejected": "network stays"}.get(status, "network")
+    return f"{head}; {kept} {now}"
+
+
+def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str = "pruning"):
+    """Record a pruning run: one network drawing per step on the ``pruning_step`` timeline.
+
+    Parameters
+    ----------
+    steps : sequence of FeedForwardNetwork
+        The network after each history row (step 0 = the trained dense net; after a rejected
+        step, the unchanged accepted one).
+    history : pandas.DataFrame
+        :func:`thesislib.pruning.prune`'s history; its numeric columns become series.
+    path : path of the ``.rrd`` file
+
+    Logged (``pruning_step`` timeline): the accepted network's drawing (``network/...``) and
+    live structure (``network/structure``); Table 5.2's candidate counts (synapse counts as
+    log10, so the late steps from tens to a few synapses stay readable) and accuracies
+    (``pruning/synapses/synapses_left``, ``pruning/neurons/input_neurons_left``,
+    ``pruning/accuracy/{after_pruning,validation,test}``) beside the accepted network's
+    (``pruning/synapses/accepted_net``, ``pruning/neurons/accepted_net``,
+    ``pruning/accuracy/accepted_net``); markers of the accepted and rejected steps
+    (``pruning/accuracy/accepted_step``, ``pruning/accuracy/rejected_step``,
+    ``pruning/synapses/rejected_step``); and one text log line per step saying whether it was
+    accepted or rejected, with the candidate's and the kept network's structure
+    (``pruning/log``, ``rr.TextLog``).
+
+    Returns
+    -------
+    pandas.DataFrame : the logged series (one row per step), and each step's ``status``
+    (``"initial"``, ``"accepted"``, ``"rejected"``).
+    """
+    import pandas as pd
+    import rerun as rr
+    import rerun.blueprint as rrb
+
+    if len(steps) != len(history):
+        raise ValueError(f"{len(steps)} networks for {len(history)} history rows")
+    path = check_rrd_path(path)
+    hist = history.reset_index(drop=True)
+    status = _status(hist)
+    with recording("thesislib_pruning", path, recording_id) as rec:
+        for k, net in enumerate(steps):
+            rec.set_time("pruning_step", sequence=k)
+            _log_network(rec, "network", net)
+            rec.log("network/structure", rr.TextDocument(str(net.live_structure())))
+            colour = {"accepted": _ACCEPTED_RGB8, "rejected": _REJECTED_RGB8}.get(status[k])
+            rec.log(
+                "pruning/log",
+                rr.TextLog(
+                    _step_message(k, status[k], hist.iloc[k], net),
+                    level="WARN" if status[k] == "rejected" else "INFO",
+                    color=colour,
+                ),
+            )
+        ps = lambda t: rr.TimeColumn("pruning_step", sequence=t)  # noqa: E731
+        steps_idx = np.arange(len(hist))
+        # Table 5.2's rows describe each step's candidate (accepted or not); the drawing is the
+        # network accepted after the step, whose size is logged beside them.
+        accepted_net = np.array([net.n_synapses for net in steps], dtype=float)
+        accepted_inputs = np.array([net.live_structure()[0] for net in steps], dtype=float)
+        logged = {
+            "accepted net synapses": accepted_net,
+            "accepted net input neurons": accepted_inputs,
+        }
+        # synapse counts span orders of magnitude (thousands to a few): plotted as log10
+        send_series(rec, "pruning/synapses/accepted_net", ps, steps_idx, np.log10(accepted_net))
+        send_series(rec, "pruning/neurons/accepted_net", ps, steps_idx, accepted_inputs)
+        series = {
+            "synapses/synapses_left": "synapses left",
+            "neurons/input_neurons_left": "input neurons left",
+            "accuracy/after_pruning": "accuracy after pruning",
+            "accuracy/validation": "validation accuracy",
+            "accuracy/test": "test accuracy",
+        }
+        values: dict[str, np.ndarray] = {}
+        for entity, col in series.items():
+            if col not in hist.columns:
+                continue
+            vals = hist[col].astype("Float64").to_numpy(dtype=float, na_value=np.nan)
+            values[entity] = vals
+            ok = np.isfinite(vals)
+            if ok.any():
+                plotted = np.log10(vals[ok]) if entity.startswith("synapses/") else vals[ok]
+                send_series(rec, f"pruning/{entity}", ps, steps_idx[ok], plotted)
+                logged[col] = vals
+        if "retrained" in hist.columns:
+            logged["retrained"] = (
+                hist["retrained"].astype("Float64").to_numpy(dtype=float, na_value=np.nan)
+            )
+        accepted = np.array([s == "accepted" for s in status])
+        rejected = np.array([s == "rejected" for s in status])
+        val = values.get("accuracy/validation")
+        if val is not None:
+            # the accepted network's validation accuracy: the last accepted row's, carried on
+            kept, cur = np.empty(len(val)), val[0]
+            for k, v in enumerate(val):
+                cur = v if (k == 0 or accepted[k] or status[k] == "") else cur
+                kept[k] = cur
+            send_series(rec, "pruning/accuracy/accepted_net", ps, steps_idx, kept)
+            logged["accepted net validation accuracy"] = kept
+            for name, mask in (("accepted_step", accepted), ("rejected_step", rejected)):
+                if mask.any():
+                    send_series(rec, f"pruning/accuracy/{name}", ps, steps_idx[mask], val[mask])
+        left = values.get("synapses/synapses_left")
+        if left is not None and rejected.any():
+            send_series(
+                rec,
+                "pruning/synapses/rejected_step",
+                ps,
+                steps_idx[rejected],
+                np.log10(left[rejected]),
+            )
+        logged["status"] = status
+
+        def lines(name, colour=None):
+            return rr.SeriesLines(names=name, colors=colour).visualizer()
+
+        def points(name, colour, marker="circle", size=4.0):
+            return rr.SeriesPoints(
+                names=name, colors=colour, markers=marker, marker_sizes=size
+            ).visualizer()
+
+        rejected_marker = points("rejected step", _REJECTED_RGB8, "cross", 7.0)
+        syn_view = series_view(
+            "pruning/synapses",
+            "synapses left",
+            LOG_COUNT_UNIT,
+            values=[np.log10(accepted_net)] + ([np.log10(left)] if left is not None else []),
+            n_entries=3,
+            overrides={
+                "/pruning/synapses/accepted_net": lines(
+                    "accepted network (drawn)", PALETTE_RGB8[0]
+                ),
+                "/pruning/synapses/synapses_left": points("candidate (Table 5.2)", _GREY_RGB8),
+                "/pruning/synapses/rejected_step": rejected_marker,
+            },
+        )
+        inputs = values.get("neurons/input_neurons_left")
+        neuron_view = series_view(
+            "pruning/neurons",
+            "input neurons left",
+            COUNT_UNIT,
+            values=[accepted_inputs] + ([inputs] if inputs is not None else []),
+            n_entries=2,
+            overrides={
+                "/pruning/neurons/accepted_net": lines("accepted network (drawn)", PALETTE_RGB8[0]),
+                "/pruning/neurons/input_neurons_left": points("candidate", _GREY_RGB8),
+            },
+        )
+        acc_values = [v for k, v in values.items() if k.startswith("accuracy/")]
+        acc_view = series_view(
+            "pruning/accuracy",
+            "accuracy",
+            ACCURACY_UNIT,
+            values=acc_values or None,
+            n_entries=5,
+            corner="RightBottom",
+            # the candidates' validation accuracy is drawn as the accepted / rejected markers
+            contents=["+ $origin/**", "- /pruning/accuracy/validation"],
+            overrides={
+                "/pruning/accuracy/accepted_net": lines(
+                    "validation, accepted network", PALETTE_RGB8[0]
+                ),
+                "/pruning/accuracy/accepted_step": points(
+                    "accepted step (validation)", _ACCEPTED_RGB8, "circle", 6.0
+                ),
+                "/pruning/accuracy/rejected_step": points(
+                    "rejected step (validation)", _REJECTED_RGB8, "cross", 7.0
+                ),
+                "/pruning/accuracy/after_pruning": points(
+                    "candidate before retraining", _GREY_RGB8, "diamond", 3.0
+                ),
+                "/pruning/accuracy/test": points("test, candidate", PALETTE_RGB8[4], "square", 3.0),
+            },
+        )
+        rec.send_blueprint(
+            blueprint(
+                rrb.Horizontal(
+                    rrb.Vertical(
+                        fixed_view_2d(
+                            "network", "network accepted after the step", *NETWORK_BOUNDS
+                        ),
+                        rrb.TextLogView(origin="pruning/log", name="steps: accepted or rejected"),
+                        row_shares=[3, 2],
+                    ),
+                    rrb.Vertical(syn_view, neuron_view, acc_view, row_shares=[2, 1, 2]),
+                ),
+                timeline="pruning_step",
+            )
+        )
+    return pd.DataFrame(logged, index=pd.Index(steps_idx, name="pruning_step"))
