@@ -232,8 +232,21 @@ def _series_under(rec, origin: str, view=None) -> dict:
         if (k.startswith(f"/{origin}/") or k == f"/{origin}") and "Scalars:scalars" in v
     }
     if view is not None and "ViewContents" in view:
-        query = _first(view["ViewContents"], "ViewContents:query")
-        out = {k: v for k, v in out.items() if f"- {k}" not in list(query)}
+        query = [q.replace("$origin", f"/{origin}") for q in
+                 _first(view["ViewContents"], "ViewContents:query")]  # fmt: skip
+        query = [q if q[:2] in ("+ ", "- ") else f"+ {q}" for q in query]
+
+        def match(entity, pattern):
+            if pattern.endswith("/**"):
+                return entity.startswith(pattern[:-2]) or entity == pattern[:-3]
+            return entity == pattern
+
+        out = {
+            k: v
+            for k, v in out.items()
+            if any(match(k, q[2:]) for q in query if q[0] == "+")
+            and not any(match(k, q[2:]) for q in query if q[0] == "-")
+        }
     return out
 
 
@@ -517,3 +530,309 @@ def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
     assert any("belief" in n for n in names) and any("power" in n and "(W)" in n for n in names)
     with pytest.raises(ValueError, match=r"power\['total'\] must have shape"):
         record_crossing(run, None, path, probs=belief, power={"total": power["total"][:-1]})
+
+
+# --------------------------------------------------------------------------- read at a glance (issue 26)
+def _uuid_path(cell) -> str:
+    import uuid
+
+    return str(uuid.UUID(bytes=bytes(np.asarray(cell, dtype=np.uint8))))
+
+
+def _overrides(bp, view_key: str) -> dict:
+    """``{entity: {component: value}}`` of a view's visualizer overrides."""
+    out: dict = {}
+    prefix = f"{view_key}/ViewContents/overrides/"
+    for key, df in bp.items():
+        if key.startswith(prefix) and "/visualizers/" in key:
+            entity = "/" + key[len(prefix) :].split("/visualizers/")[0]
+            for col in df.columns:
+                if ":" in col and not col.startswith("VisualizerInstruction"):
+                    v = _first(df, col)
+                    if v is not None:
+                        out.setdefault(entity, {})[col] = v
+    return out
+
+
+def _colour(props: dict) -> np.ndarray:
+    (col,) = [c for c in props if c.endswith(":colors")]
+    rgba = int(np.asarray(props[col]).ravel()[0])  # rerun packs 0xRRGGBBAA
+    return np.array([(rgba >> 24) & 255, (rgba >> 16) & 255, (rgba >> 8) & 255])
+
+
+def _view_heights(bp) -> dict:
+    """Each view's height in pixels on a 1366 x 768 screen (658 px under the viewer's top bar,
+    time panel and view titles), from the blueprint's containers and their row shares; a tab
+    bar takes 24 px."""
+    containers = {
+        k.removeprefix("/"): df
+        for k, df in bp.items()
+        if k.startswith("/container/") and k.count("/") == 2
+    }
+    root = "container/" + _uuid_path(_first(bp["/viewport"], "ViewportBlueprint:root_container")[0])
+    out = {}
+
+    def walk(node, h):
+        if node.startswith("view/"):
+            out[f"/{node}"] = h
+            return
+        df = containers[node]
+        kind = int(_first(df, "ContainerBlueprint:container_kind")[0])  # 1 tabs 2 hor. 3 vert.
+        contents = list(_first(df, "ContainerBlueprint:contents"))
+        shares = _first(df, "ContainerBlueprint:row_shares")
+        shares = np.ones(len(contents)) if shares is None else np.asarray(shares, dtype=float)
+        for k, child in enumerate(contents):
+            if kind == 3:
+                walk(child, h * shares[k] / shares.sum())
+            else:
+                walk(child, h - 24 if kind == 1 else h)
+
+    walk(root, 658.0)
+    return out
+
+
+def _assert_legends_fit_in_pixels(rec, bp):
+    """Every plot leaves its legend's corner free at its height on a 1366 x 768 screen: 18 px
+    per legend entry and 24 px of margin."""
+    heights = _view_heights(bp)
+    for key, view in _views(bp).items():
+        if view.get("class") != "TimeSeries":
+            continue
+        series = _series_under(rec, view["origin"], view)
+        lo, hi = _first(view["ScalarAxis"], "ScalarAxis:range")[0]
+        data = np.concatenate(list(series.values()))
+        data = data[np.isfinite(data)]
+        free = (hi - data.max()) / (hi - lo)  # top corners: above the data
+        if int(_first(view["PlotLegend"], "PlotLegend:corner")[0]) in (3, 4):
+            free = (data.min() - lo) / (hi - lo)
+        need = (18 * len(series) + 24) / heights[key]
+        assert free >= need - 1e-6, (view["name"], free, need, heights[key])
+
+
+def test_gait_views_colour_each_series_and_show_each_legend_entry(gait_ice):
+    from thesislib.sim import SENSOR_NAMES
+    from thesislib.viz.recording import read_blueprint
+    from thesislib.viz.recording.gait import OVERLAP_TOL
+
+    rec, bp = read_rrd(gait_ice), read_blueprint(gait_ice)
+    views = {v["origin"]: (k, v) for k, v in _views(bp).items()}
+    for origin in ("sensors/foot_contact", "cpg"):
+        key, view = views[origin]
+        over = _overrides(bp, key)
+        series = _series_under(rec, origin, view)
+        assert set(over) == set(series), origin  # every series styled, named
+        colours = [tuple(_colour(over[e])) for e in series]
+        assert len(set(colours)) == len(series), (origin, colours)  # FLh and FRf too
+    cpg = _overrides(bp, views["cpg"][0])
+    assert [cpg[e]["SeriesLines:names"][0] for e in ("/cpg/o1", "/cpg/o2")] == ["o1", "o2"]
+    legs = [n for n in SENSOR_NAMES if n.startswith("A")]
+    for origin in (
+        "sensors/angles/thoraco_TC",
+        "sensors/angles/coxa_CTr",
+        "sensors/angles/femur_FTi",
+    ):
+        key, view = views[origin]
+        shown = _series_under(rec, origin, view)
+        everything = _series_under(rec, origin)
+        assert len(everything) == 6 and 1 <= len(shown) < 6  # tripod legs lie on one another
+        over = _overrides(bp, key)
+        assert set(over) == set(shown)
+        colours = [tuple(_colour(over[e])) for e in shown]
+        assert len(set(colours)) == len(shown)
+        # every leg is named in exactly one legend entry, and that entry's curve is its own
+        # (within the tolerance) and visibly apart from the other entries' curves
+        named = [over[e]["SeriesLines:names"][0] for e in shown]
+        words = [w.strip("(≈,)") for n in named for w in n.split()]
+        mine = sorted(w for w in words if w in legs)
+        assert mine == sorted(k.rsplit("/", 1)[1] for k in everything), named
+        for e, name in zip(shown, named, strict=True):
+            for leg in [w.strip("(≈,)") for w in name.split()][1:]:
+                if not leg:
+                    continue
+                curve = everything[f"/{origin}/{leg}"]
+                assert np.abs(curve - shown[e]).max() < OVERLAP_TOL
+        keys = list(shown)
+        for a in range(len(keys)):
+            for b in range(a + 1, len(keys)):
+                assert np.abs(shown[keys[a]] - shown[keys[b]]).max() >= OVERLAP_TOL
+    _assert_legends_fit_in_pixels(rec, bp)
+
+
+def test_training_view_colours_train_and_validation_apart(tmp_path):
+    from thesislib.viz.recording import read_blueprint
+
+    X, y = make_xor(0)
+    path = tmp_path / "train.rrd"
+    record_training(FeedForwardNetwork([2, 6, 1], seed=1), X[:100], y[:100], path, epochs=1)
+    bp = read_blueprint(path)
+    for key, view in _views(bp).items():
+        if view.get("class") != "TimeSeries":
+            continue
+        over = _overrides(bp, key)
+        group = view["origin"].rsplit("/", 1)[1]
+        train, val = (over[f"/metrics/{group}/{k}_{group}"] for k in ("train", "val"))
+        assert np.abs(_colour(train).astype(int) - _colour(val)).sum() > 150, group
+        assert [train["SeriesLines:names"][0], val["SeriesLines:names"][0]] == [
+            "training",
+            "validation",
+        ]
+    # a small net's neurons: a fixed size on screen (negative radii: UI points), >= 10 px across
+    rec = read_rrd(path)
+    radii = np.asarray(rec["/network/neurons"]["Points2D:radii"].iloc[0])
+    assert len(radii) == 2 + 6 + 1 and (radii <= -5.0).all()
+
+
+def test_pruned_layer_neurons_grow_when_few_are_left():
+    from thesislib.viz.recording.training_views import neuron_radii
+
+    net = FeedForwardNetwork([2, 100, 1], seed=0)
+    r = neuron_radii(net)
+    assert (r[2:102] > 0).all() and r[2:102].max() < 0.02  # 100 dots: scene units, apart
+    mask = np.zeros(net.weights[0].shape, dtype=bool)
+    mask[:, [j for j in range(100) if j % 10]] = True  # 10 of 100 hidden neurons stay
+    net.remove_synapses(0, mask)
+    r = neuron_radii(net)
+    assert len(r) == 2 + 10 + 1 and (r <= -5.0).all()  # 10 px across, not 2 px specks
+
+
+def test_pruning_view_plots_log10_synapses(tmp_path):
+    from thesislib.viz.recording import record_pruning
+
+    steps, history = _synthetic_pruning_run()
+    path = tmp_path / "prune.rrd"
+    df = record_pruning(steps, history, path)
+    rec = read_rrd(path)
+    np.testing.assert_allclose(
+        _scalar(rec["/pruning/synapses/accepted_net"]), np.log10(df["accepted net synapses"])
+    )
+    np.testing.assert_allclose(
+        _scalar(rec["/pruning/synapses/synapses_left"]), np.log10(history["synapses left"])
+    )
+    np.testing.assert_array_equal(df["accepted net synapses"], [s.n_synapses for s in steps])
+
+
+@pytest.fixture(scope="module")
+def crossings(tmp_path_factory):
+    """A two-patch walk recorded twice: with a classifier, and as a switching mission whose
+    belief has a 2 s gap (NaN rows) and whose power is given."""
+    from thesislib.experiments.online.classifier import OnlineClassifier
+    from thesislib.sim import REALISTIC_OPTIONS, CourseLayout, Patch, simulate_course
+    from thesislib.viz.recording import record_crossing
+
+    layout = CourseLayout(
+        (Patch("ice", 0.0, 0.55, -1.0, 1.0), Patch("rock", 0.55, 2.0, -1.0, 1.0)),
+        start=(0.45, 0.0),
+        heading=0.0,
+        duration=6.0,
+    )
+    run = simulate_course(layout, 2, REALISTIC_OPTIONS)
+    net = FeedForwardNetwork([240, 4, 14], seed=0)
+    clf = OnlineClassifier(net, np.zeros(240), np.ones(240), window=20)
+    out = tmp_path_factory.mktemp("crossing")
+    crossing = record_crossing(run, clf, out / "crossing.rrd")
+    rng = np.random.default_rng(0)
+    belief = rng.dirichlet(np.ones(14), size=len(run.truth))
+    belief[:5] = np.nan  # no belief yet
+    belief[25:45] = np.nan  # a 2 s gap
+    power = {"copper": run.electrical_parts[:, 0] / 0.1, "total": run.electrical / 0.1}
+    switching = record_crossing(run, None, out / "switching.rrd", probs=belief,
+                                probs_label="belief", power=power)  # fmt: skip
+    return run, clf, belief, crossing, switching
+
+
+def test_crossing_views_tell_true_from_predicted_and_name_the_terrain(crossings):
+    from thesislib.terrains import TERRAIN_NAMES
+    from thesislib.viz.recording import read_blueprint
+
+    run, clf, _, path, _ = crossings
+    rec, bp = read_rrd(path), read_blueprint(path)
+    views = {v["origin"]: (k, v) for k, v in _views(bp).items()}
+    over = _overrides(bp, views["terrain"][0])
+    true, pred = over["/terrain/true"], over["/terrain/predicted"]
+    assert np.abs(_colour(true).astype(int) - _colour(pred)).sum() > 300  # grey vs orange
+    assert true["SeriesLines:widths"][0] >= 2 * 3.0  # a band the dots (6 px) sit inside
+    assert "SeriesPoints:markers" in pred  # dots, not a second line on the first
+    # per tick, by name: the true terrain and the prediction (text panel and 3D label)
+    probs = clf.predict_run(run)
+    now = [t[0] for t in rec["/terrain/now"]["TextDocument:text"]]
+    labels = [t[0] for t in rec["/world/label"]["Points3D:labels"]]
+    assert len(now) == len(labels) == len(run.truth)
+    for k in (0, 19, 30, len(run.truth) - 1):
+        true_name = TERRAIN_NAMES[run.truth[k]]
+        assert f"true:** {true_name}" in now[k] and f"true: {true_name}" in labels[k]
+        if np.isfinite(probs[k]).all():
+            guess = TERRAIN_NAMES[probs[k].argmax()]
+            assert f"predicted:** {guess}" in now[k] and f"predicted: {guess}" in labels[k]
+        else:
+            assert "predicted:** none" in now[k]
+    # the label sits above the trunk
+    trunk = logged(rec["/world/robot/trunk"], "Transform3D:translation")
+    above = logged(rec["/world/label"], "Points3D:positions")
+    assert np.all(above[:, 2] > trunk[:, 2].min() + 0.1)
+    assert np.abs(above[-1, :2] - trunk[-1, :2]).max() < 0.05
+    # the index legend comes first and whole: every name with its index
+    legend = str(logged(rec["/terrain/legend"], "TextDocument:text", row=0))
+    first = legend.split("\n\n")[0]
+    assert all(f"**{k}** {t}" in first for k, t in enumerate(TERRAIN_NAMES))
+    assert {v["origin"] for _, v in views.values()} >= {"terrain/now", "terrain/legend"}
+
+
+def test_crossing_and_switching_3d_views_have_their_own_titles(crossings):
+    from thesislib.viz.recording import read_blueprint
+
+    *_, crossing, switching = crossings
+    titles = [
+        [v["name"] for v in _views(read_blueprint(p)).values() if v["class"] == "3D"]
+        for p in (crossing, switching)
+    ]
+    assert titles == [
+        ["walk across patches: online classifier"],
+        ["gait switching mission: belief and gait"],
+    ]
+
+
+@pytest.mark.parametrize("which", ["crossing", "switching"])
+def test_stacked_plots_share_the_walks_time_range(crossings, which):
+    from thesislib.viz.recording import read_blueprint
+
+    run, *_ = crossings
+    path = crossings[3] if which == "crossing" else crossings[4]
+    bp = read_blueprint(path)
+    plots = [v for v in _views(bp).values() if v.get("class") == "TimeSeries"]
+    assert len(plots) == (2 if which == "crossing" else 3)
+    end = int(np.rint(run.time[-1] * 1e9))
+    for view in plots:
+        assert "TimeAxis" in view, view["name"]  # else the viewer fits each plot to its data
+        (rng,) = _first(view["TimeAxis"], "TimeAxis:view_range")
+        assert rng == {"start": 0, "end": end}, view["name"]
+    _assert_legends_fit_in_pixels(read_rrd(path), bp)
+
+
+def test_a_gap_in_the_belief_breaks_the_confidence_line(crossings):
+    run, _, belief, _, path = crossings
+    conf = read_rrd(path)["/terrain/confidence"]
+    t = conf["sim_time"].to_numpy()
+    ticks = np.rint(run.time * 1e9).astype(np.int64)
+    values = _gappy_scalar(conf)
+    # a value at every tick with a belief, one empty row (a clear) where the gap starts, and
+    # nothing else inside the gap nor before the first belief
+    assert list(t[np.isnan(values)]) == [ticks[25]]
+    np.testing.assert_array_equal(t[np.isfinite(values)], ticks[np.isfinite(belief).all(axis=1)])
+    np.testing.assert_allclose(values[np.isfinite(values)], belief[5:25].max(axis=1).tolist()
+                               + belief[45:].max(axis=1).tolist(), rtol=1e-6)  # fmt: skip
+    log = [x[0] for x in read_rrd(path)["/terrain/log"]["TextLog:text"]]
+    assert "belief: none (no prediction)" in log
+
+
+def test_the_event_log_and_text_panels_get_room_at_1366x768(crossings):
+    from thesislib.viz.recording import read_blueprint
+
+    for path in crossings[3:]:
+        bp = read_blueprint(path)
+        heights = _view_heights(bp)
+        views = _views(bp)
+        (log,) = [k for k, v in views.items() if v["class"] == "TextLog"]
+        assert heights[log] / 20 >= 10  # at least 10 log rows of 20 px
+        for k, v in views.items():
+            if v["class"] == "TextDocument":
+                assert heights[k] >= 80, v["name"]

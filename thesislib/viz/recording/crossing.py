@@ -311,6 +311,7 @@ def record_crossing(
                 labels=[n.replace("**", "").replace("  \n", " | ") for n in now],
                 radii=np.full(len(t_ticks), 0.004),
                 colors=np.tile(PREDICTED_RGB8, (len(t_ticks), 1)),
+                show_labels=np.ones(len(t_ticks), dtype=bool),
             ),
         )
         for k in range(len(run.truth)):
