@@ -15,8 +15,13 @@ every recording opens alike: :func:`blueprint` (side panels collapsed, :data:`CO
 the simplified time panel on the recording's own timeline), :func:`follow_view_3d` (a 3D view
 whose camera follows one entity, e.g. the robot's trunk, instead of framing the whole ground),
 :func:`series_view` (a time series view named with its unit, its legend in a corner kept free of
-data by :func:`legend_room`) and :func:`fixed_view_2d` (a 2D view that does not re-zoom when the
-drawing shrinks).
+data by :func:`legend_room`, sized in pixels for a 1366 x 768 screen with
+:func:`view_height_px`), :func:`palette_overrides` (a distinct tab10 colour and a name per
+series), :func:`time_axis` (one time range for stacked plots) and :func:`fixed_view_2d` (a 2D
+view that does not re-zoom when the drawing shrinks). :func:`send_series_with_gaps` sends a
+series with NaN gaps as values plus an empty row at each gap's start, where the viewer's plot
+breaks its line (an empty array in a range query; ``rr.Clear`` is resolved only for latest-at
+queries).
 """
 
 from __future__ import annotations
