@@ -127,8 +127,10 @@ def draw_logged_network(ax, rec, row, title):
         rgba = [(int(c) >> s & 255) / 255 for s in (24, 16, 8, 0)]
         ax.plot(xy[:, 0], xy[:, 1], color=rgba[:3], lw=0.3 + 40 * r, alpha=0.7)
     pts = logged(rec["/network/neurons"], "Points2D:positions", row=row)
-    radii = np.asarray(rec["/network/neurons"]["Points2D:radii"].iloc[row])  # scaled to spacing
-    ax.scatter(pts[:, 0], pts[:, 1], s=30 * (radii / 0.08) ** 2, color="k", zorder=3)
+    # radii: scene units scaled to the spacing, or negative = UI points (a fixed size on screen)
+    radii = np.asarray(rec["/network/neurons"]["Points2D:radii"].iloc[row])
+    size = np.where(radii < 0, 30.0, 30 * (np.abs(radii) / 0.08) ** 2)
+    ax.scatter(pts[:, 0], pts[:, 1], s=size, color="k", zorder=3)
     ax.set_title(title)
     ax.axis("off")
 
@@ -151,8 +153,8 @@ for key, label, style in (
     ("synapses_left", "candidate (Table 5.2 'synapses left')", "o"),
     ("accepted_net", "accepted network (drawn)", "-"),
 ):
-    s = pr[f"/pruning/synapses/{key}"]
-    axes[3].plot(s["pruning_step"], logged(s, "Scalars:scalars"), style, label=label)
+    s = pr[f"/pruning/synapses/{key}"]  # logged as log10 of the count
+    axes[3].plot(s["pruning_step"], 10 ** logged(s, "Scalars:scalars"), style, label=label)
 axes[3].set_yscale("log")
 axes[3].set_xlabel("pruning_step")
 axes[3].set_ylabel("synapses left")
