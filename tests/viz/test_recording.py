@@ -390,6 +390,7 @@ def test_training_view_keeps_100_neurons_apart_and_shares_the_layout(tmp_path):
     }
     for view in plots:
         _assert_legend_off_the_curves(rec, view)
+    _assert_legends_fit_in_pixels(rec, bp)
     _assert_shared_panels(bp, "epoch")
 
 
@@ -464,6 +465,7 @@ def test_pruning_view_marks_accepted_and_rejected_steps(tmp_path):
     for view in views.values():
         if view.get("class") == "TimeSeries":
             _assert_legend_off_the_curves(rec, view)
+    _assert_legends_fit_in_pixels(rec, bp)
     _assert_shared_panels(bp, "pruning_step")
 
 

@@ -22,6 +22,7 @@ from .rrd import (
     recording,
     send_series,
     series_view,
+    view_height_px,
 )
 from .training_views import (
     _ACCEPTED_RGB8,
@@ -211,6 +212,8 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
                 names=name, colors=colour, markers=marker, marker_sizes=size
             ).visualizer()
 
+        shares = [2, 1, 2]
+        height = [view_height_px((k, sum(shares))) for k in shares]
         rejected_marker = points("rejected step", _REJECTED_RGB8, "cross", 7.0)
         syn_view = series_view(
             "pruning/synapses",
@@ -218,6 +221,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
             LOG_COUNT_UNIT,
             values=[np.log10(accepted_net)] + ([np.log10(left)] if left is not None else []),
             n_entries=3,
+            height_px=height[0],
             overrides={
                 "/pruning/synapses/accepted_net": lines(
                     "accepted network (drawn)", PALETTE_RGB8[0]
@@ -233,6 +237,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
             COUNT_UNIT,
             values=[accepted_inputs] + ([inputs] if inputs is not None else []),
             n_entries=2,
+            height_px=height[1],
             overrides={
                 "/pruning/neurons/accepted_net": lines("accepted network (drawn)", PALETTE_RGB8[0]),
                 "/pruning/neurons/input_neurons_left": points("candidate", _GREY_RGB8),
@@ -245,6 +250,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
             ACCURACY_UNIT,
             values=acc_values or None,
             n_entries=5,
+            height_px=height[2],
             corner="RightBottom",
             # the candidates' validation accuracy is drawn as the accepted / rejected markers
             contents=["+ $origin/**", "- /pruning/accuracy/validation"],
@@ -274,7 +280,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
                         rrb.TextLogView(origin="pruning/log", name="steps: accepted or rejected"),
                         row_shares=[3, 2],
                     ),
-                    rrb.Vertical(syn_view, neuron_view, acc_view, row_shares=[2, 1, 2]),
+                    rrb.Vertical(syn_view, neuron_view, acc_view, row_shares=shares),
                 ),
                 timeline="pruning_step",
             )

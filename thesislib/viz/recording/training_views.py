@@ -29,6 +29,7 @@ from .rrd import (
     recording,
     send_series,
     series_view,
+    view_height_px,
 )
 
 __all__ = ["record_training", "record_xor_views", "NETWORK_BOUNDS"]
@@ -214,6 +215,7 @@ def record_training(
                 ACCURACY_UNIT,
                 values=acc,
                 corner="RightBottom",
+                height_px=view_height_px((1, 2)),
                 overrides=palette_overrides(
                     [f"/metrics/accuracy/{k}_accuracy" for k in ("train", "val")], names
                 ),
@@ -224,6 +226,7 @@ def record_training(
                 ERROR_UNIT,
                 values=err,
                 corner="RightTop",
+                height_px=view_height_px((1, 2)),
                 overrides=palette_overrides(
                     [f"/metrics/error/{k}_error" for k in ("train", "val")], names
                 ),
