@@ -2,8 +2,10 @@
 
 The patches (static meshes, each in its terrain's colour, named by terrain), the robot (solid
 shapes, a camera following the trunk) after every physics step, and on the same ``sim_time``
-timeline the true terrain under the trunk, the predicted terrain and the prediction's
-confidence, plus a text log line at every boundary and every change of the prediction.
+timeline the true terrain under the trunk (a grey band), the predicted terrain (orange dots) and
+the prediction's confidence, both terrains by name per tick (a text panel and a label above the
+robot), plus a text log line at every boundary and every change of the prediction. Stacked
+plots share one time range; a gap without a prediction breaks the confidence line.
 """
 
 from __future__ import annotations
