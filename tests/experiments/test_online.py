@@ -1,6 +1,7 @@
 """Online classification: windows, splits, the classifier's two prediction paths, detection."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from thesislib.experiments.online import classifier as online
@@ -107,6 +108,9 @@ def test_detection_times():
     assert short.detect_s.iloc[0] == 0.0  # the walk ends before 10 ticks: what is left counts
     # a walk that never changes terrain (or only through ticks off the ground) has no boundary
     for truth in (np.zeros(8, int), np.array([0, 0, -1, -1, 0, 0])):
-        assert online_eval.detection_times(np.zeros(len(truth), int), truth).empty
+        none = online_eval.detection_times(np.zeros(len(truth), int), truth)
+        assert none.empty and none.detect_s.dtype == float  # typed: concatenations stay numeric
+    both = pd.concat([none, d])
+    assert both.detect_s.dtype == float and np.isfinite(both.detect_s).sum() == 2
     with pytest.raises(ValueError, match="equal 1-D"):
         online_eval.detection_times(np.zeros(3), np.zeros(4))

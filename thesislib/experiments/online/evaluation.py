@@ -112,7 +112,9 @@ def detection_times(
                 found = i * tick
                 break
         rows.append({"tick": int(b), "from": int(truth[b - 1]), "to": int(new), "detect_s": found})
-    return pd.DataFrame(rows, columns=["tick", "from", "to", "detect_s"])
+    out = pd.DataFrame(rows, columns=["tick", "from", "to", "detect_s"])
+    # typed also when empty (a walk without a boundary), so concatenations stay numeric
+    return out.astype({"tick": np.int64, "from": np.int64, "to": np.int64, "detect_s": float})
 
 
 @dataclass(frozen=True)
