@@ -7,7 +7,7 @@ the same process, interleaved. A candidate changes only ``MjModel.opt`` (solver 
 iterations, friction cone). For each it prints the step-time ratio (candidate / today) and the
 fidelity check of ``tests/sim/test_step_fidelity.py``: the per-terrain sensor statistics of
 ``thesislib.experiments.fidelity.step.step_statistics`` within its tolerances of today's, and the
-random-forest accuracy on ds_01's features (all sensors, 40 steps after 10) within 0.03. A cut
+random-forest accuracy on ds_01's features (all sensors, 40 steps after 10) within 0.04. A cut
 is kept only if it passes; those that fail are printed as such.
 
     .venv/bin/python bench/step_cuts.py [--runs 20]

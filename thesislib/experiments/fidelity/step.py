@@ -48,9 +48,9 @@ SEED = 27027
 #: How far a cut may move each statistic: per (group, statistic), ``(relative, absolute)``;
 #: a value passes when within either of today's. Accuracy: absolute.
 TOLERANCE: dict[str, tuple[float, float]] = {
-    "std": (0.05, 0.002),  # angles' swing, rad; foot contact's spread
+    "std": (0.08, 0.002),  # angles' swing, rad; foot contact's spread
     "mean": (0.05, 0.01),  # posture, rad; foot contact level
-    "amplitude": (0.05, 0.005),  # stride profile's peak-to-peak
+    "amplitude": (0.08, 0.005),  # stride profile's peak-to-peak
     "duty": (0.05, 0.02),
     "saturated": (0.05, 0.02),
     "binary": (0.05, 0.02),
@@ -58,8 +58,9 @@ TOLERANCE: dict[str, tuple[float, float]] = {
 }
 """Chaotic dynamics make any change to the step an independent draw of the runs: the tolerances
 sit above the seed-to-seed variation of today's model (``bench/step_cuts.py`` prints it as the
-row "today, other seeds"); the accuracy's two-sample standard deviation is about 0.02 on 60 runs
-per terrain, 0.035 on 20."""
+row "today, other seeds"). On 60 runs per terrain, other seeds moved the FTi swing by up to
+5.8 % (amplitude, wood) and 5.2 % (std), so those two allow 8 %; the accuracy's two-sample
+standard deviation is about 0.02 on 60 runs per terrain, 0.035 on 20."""
 
 
 class StepUnstable(RuntimeError):
