@@ -8,7 +8,7 @@ seeding, parameter setting, control preparation, failure checks or sampling. The
 Prints runs/s of both, the overhead ratio (target <= 1.05) and the projected full-sweep time
 (14 x 6 x 500 = 42,000 runs; target <= 10 min on a 2-core machine).
 
-    .venv/bin/python bench/simulation.py [--runs 200] [--threads N]
+    .venv/bin/python bench/simulation.py [--runs 1400] [--threads N]
 """
 
 from __future__ import annotations
@@ -48,7 +48,9 @@ def generator(n_runs: int, nthread: int) -> float:
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--runs", type=int, default=210)
+    # 100 runs per simulate call, closer to the sweep's 500-run chunks: at 15 a call (--runs 210)
+    # the per-call set-up and the threads' imbalance over a small batch show as overhead
+    ap.add_argument("--runs", type=int, default=1400)
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1)
     args = ap.parse_args()
     n = args.runs - args.runs % len(TERRAINS)
