@@ -222,11 +222,14 @@ costs
 # %%
 fig, axes = plt.subplots(1, 2, figsize=(14, 4.5))
 names = list(costs.index)
-finite = costs.cost_hi[np.isfinite(costs.cost_hi)]
-top = 1.2 * (finite.max() if len(finite) else 2 * costs.cost.max())
-hi_shown = np.minimum(costs.cost_hi, top)  # an infinite bound (no mission finished) at the top
-axes[0].bar(names, costs.cost, yerr=[costs.cost - costs.cost_lo, hi_shown - costs.cost],
-            capsize=4)  # fmt: skip
+finite = np.r_[costs.cost_hi, costs.cost][np.isfinite(np.r_[costs.cost_hi, costs.cost])]
+top = 1.2 * finite.max() if len(finite) else 1.0
+# an infinite cost or bound (no metre delivered, no mission finished) is drawn at the top
+shown = np.minimum(costs.cost, top)
+lo_err = np.clip(shown - np.minimum(costs.cost_lo, top), 0, None)
+hi_err = np.clip(np.minimum(costs.cost_hi, top) - shown, 0, None)
+axes[0].bar(names, shown, yerr=[lo_err, hi_err], capsize=4)
+axes[0].set_ylim(0, 1.05 * top)
 axes[0].set_ylabel("kJ per delivered metre")
 axes[0].set_title(f"{budget.courses} missions of {budget.course_patches} patches (95 % intervals)")
 axes[0].tick_params(axis="x", rotation=20)
