@@ -230,6 +230,9 @@ lo_err = np.clip(shown - np.minimum(costs.cost_lo, top), 0, None)
 hi_err = np.clip(np.minimum(costs.cost_hi, top) - shown, 0, None)
 axes[0].bar(names, shown, yerr=[lo_err, hi_err], capsize=4)
 axes[0].set_ylim(0, 1.05 * top)
+for i, c in enumerate(costs.cost):  # a bar cut at the top says its value
+    if not c <= top:
+        axes[0].annotate(f"{c:.2f}", (i, top), ha="center", va="bottom", fontsize=8)
 axes[0].set_ylabel("kJ per delivered metre")
 axes[0].set_title(f"{budget.courses} missions of {budget.course_patches} patches (95 % intervals)")
 axes[0].tick_params(axis="x", rotation=20)
