@@ -481,12 +481,10 @@ def test_legend_room_keeps_the_corner_free():
     assert legend_room([np.array([np.nan, 3.0, 3.0])], 1)[0] < 3.0  # flat and NaN-safe
 
 
-def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
+def _two_patch_walk():
+    """A 6 s realistic walk from ice onto rock, and an untrained online classifier."""
     from thesislib.experiments.online.classifier import OnlineClassifier
-    from thesislib.nn import FeedForwardNetwork
     from thesislib.sim import REALISTIC_OPTIONS, CourseLayout, Patch, simulate_course
-    from thesislib.terrains import TERRAIN_NAMES
-    from thesislib.viz.recording import read_blueprint, record_crossing
 
     layout = CourseLayout(
         (Patch("ice", 0.0, 0.55, -1.0, 1.0), Patch("rock", 0.55, 2.0, -1.0, 1.0)),
@@ -496,7 +494,15 @@ def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
     )
     run = simulate_course(layout, 2, REALISTIC_OPTIONS)
     net = FeedForwardNetwork([240, 4, 14], seed=0)
-    clf = OnlineClassifier(net, np.zeros(240), np.ones(240), window=20)
+    return run, OnlineClassifier(net, np.zeros(240), np.ones(240), window=20)
+
+
+def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
+    from thesislib.sim import REALISTIC_OPTIONS, simulate_course
+    from thesislib.terrains import TERRAIN_NAMES
+    from thesislib.viz.recording import read_blueprint, record_crossing
+
+    run, clf = _two_patch_walk()
     path = record_crossing(run, clf, tmp_path / "crossing.rrd")
     rec, bp = read_rrd(path), read_blueprint(path)
     assert {"/world/patches/0_ice", "/world/patches/1_rock"} <= set(rec)
@@ -519,7 +525,7 @@ def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
     _assert_shared_panels(bp, "sim_time")
     with pytest.raises(ValueError, match="keep_trajectory"):
         record_crossing(
-            simulate_course(layout, 2, REALISTIC_OPTIONS, keep_trajectory=False), clf, path
+            simulate_course(run.layout, 2, REALISTIC_OPTIONS, keep_trajectory=False), clf, path
         )
     # a switching walk's recording: the belief given, and the power the servos draw
     belief = np.full((len(run.truth), 14), 1 / 14)
@@ -717,19 +723,9 @@ def test_pruning_view_plots_log10_synapses(tmp_path):
 def crossings(tmp_path_factory):
     """A two-patch walk recorded twice: with a classifier, and as a switching mission whose
     belief has a 2 s gap (NaN rows) and whose power is given."""
-    from thesislib.experiments.online.classifier import OnlineClassifier
-    from thesislib.sim import REALISTIC_OPTIONS, CourseLayout, Patch, simulate_course
     from thesislib.viz.recording import record_crossing
 
-    layout = CourseLayout(
-        (Patch("ice", 0.0, 0.55, -1.0, 1.0), Patch("rock", 0.55, 2.0, -1.0, 1.0)),
-        start=(0.45, 0.0),
-        heading=0.0,
-        duration=6.0,
-    )
-    run = simulate_course(layout, 2, REALISTIC_OPTIONS)
-    net = FeedForwardNetwork([240, 4, 14], seed=0)
-    clf = OnlineClassifier(net, np.zeros(240), np.ones(240), window=20)
+    run, clf = _two_patch_walk()
     out = tmp_path_factory.mktemp("crossing")
     crossing = record_crossing(run, clf, out / "crossing.rrd")
     rng = np.random.default_rng(0)
