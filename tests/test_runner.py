@@ -171,3 +171,21 @@ def test_the_report_links_every_notebook(env, check_links):
     assert "quick" in text and "commit" in text
     pages = check_links(index)
     assert sorted(p.name for p in pages) == ["01_a.html", "02_b.html", "index.html"]
+
+
+def test_header_metadata_reads_what_jupytext_reads(tmp_path):
+    import jupytext
+
+    from thesislib.runner.needs import PlanError, header_metadata
+
+    for path in sorted(Path("notebooks").glob("*.py")):
+        ours, theirs = header_metadata(path), jupytext.read(path, fmt="py:percent").metadata
+        for key in ("thesis", "kernelspec"):  # jupytext adds its own text_representation
+            assert ours.get(key) == theirs.get(key), (path, key)
+    bad = tmp_path / "bad.py"
+    bad.write_text("# ---\n# jupyter:\n#   thesis: [needs\n# ---\n")
+    with pytest.raises(PlanError, match="bad.py.*YAML"):
+        header_metadata(bad)
+    plain = tmp_path / "plain.py"
+    plain.write_text("x = 1\n")
+    assert header_metadata(plain) == {}

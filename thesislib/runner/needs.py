@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-__all__ = ["STAGES", "Stage", "Job", "PlanError", "read_needs", "plan"]
+__all__ = ["STAGES", "Stage", "Job", "PlanError", "header_metadata", "read_needs", "plan"]
 
 
 class PlanError(ValueError):
@@ -65,6 +65,39 @@ class Job:
     needs: list[str] = field(default_factory=list)
 
 
+def header_metadata(path: Path) -> dict:
+    """The notebook metadata in a percent script's jupytext header (the commented YAML block
+    between the first two ``# ---`` lines; ``{}`` when there is none), read as jupytext reads it
+    but without importing jupytext and nbformat (a second of a rerun with nothing to do).
+
+    Raises
+    ------
+    PlanError
+        If the header is no YAML mapping.
+    """
+    import yaml
+
+    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    if not lines or lines[0].rstrip() != "# ---":
+        return {}
+    body = []
+    for line in lines[1:]:
+        if line.rstrip() == "# ---":
+            break
+        if line != "#" and not line.startswith("# "):
+            return {}  # not a jupytext header
+        body.append(line[2:])
+    else:
+        return {}
+    try:
+        meta = yaml.safe_load("\n".join(body)) or {}
+    except yaml.YAMLError as err:
+        raise PlanError(f"{Path(path).name}: its jupytext header is no valid YAML: {err}") from None
+    if not isinstance(meta, dict):
+        raise PlanError(f"{Path(path).name}: its jupytext header is no YAML mapping")
+    return meta.get("jupyter", {}) or {}
+
+
 def read_needs(path: Path) -> list[str]:
     """The names under ``thesis: needs:`` in a notebook's jupytext header ([] when none).
 
@@ -75,8 +108,6 @@ def read_needs(path: Path) -> list[str]:
     PlanError
         If ``needs`` is not a list of names.
     """
-    import jupytext
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"notebook not found: {path}")
@@ -85,7 +116,7 @@ def read_needs(path: Path) -> list[str]:
 
         meta = nbformat.read(path, as_version=4).metadata
     else:
-        meta = jupytext.read(path, fmt="py:percent").metadata
+        meta = header_metadata(path)
     needs = (meta.get("thesis") or {}).get("needs", [])
     if isinstance(needs, str):
         needs = [needs]
