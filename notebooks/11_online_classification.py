@@ -353,6 +353,20 @@ save_table(gap, "online_course_gap")
 gap.round(3)
 
 # %% [markdown]
+# The default strips (0.6-0.9 m) are barely longer than the robot's footprint plus one window,
+# so much of a course is walked with feet or window on two patches, near a terraced edge. The
+# same classifier on courses of 3 strips of growing length (the same seeds, raw winners,
+# boundaries by the feet):
+
+# %%
+strips = online_studies.cached_study(
+    "strip_lengths", {**study_key, "courses": budget.courses},
+    lambda: course_studies.strip_length_study(clf, budget.courses),
+).set_index("strip length (m)")  # fmt: skip
+save_table(strips, "online_strip_lengths")
+strips.round(3)
+
+# %% [markdown]
 # ## Conditions never seen in training
 # Fresh runs at twice the training's sensor noise, at terrain noise 0.05 (training had none),
 # and the long walks on heightfields that no training run stood on.

@@ -77,3 +77,26 @@ def test_debounce_and_majority():
 def test_bad_input_is_named(call, match):
     with pytest.raises((ValueError, TypeError), match=match):
         call()
+
+
+def test_strip_length_study_walks_the_same_seeds_per_length():
+    from thesislib.experiments.online import course_studies
+    from thesislib.experiments.online.classifier import OnlineClassifier
+    from thesislib.nn import FeedForwardNetwork
+    from thesislib.terrains import TERRAIN_NAMES
+
+    net = FeedForwardNetwork([240, 2, 14], seed=0)
+    net.weights[0][:] = 0
+    net.weights[1][:] = 0
+    net.biases[1][:] = -5.0
+    net.biases[1][TERRAIN_NAMES.index("ice")] = 5.0  # always ice
+    clf = OnlineClassifier(net, np.zeros(240), np.ones(240), window=20)
+    lengths = ((0.6, 0.7), (1.0, 1.1))
+    t = course_studies.strip_length_study(clf, 1, n_patches=2, lengths=lengths)
+    assert list(t["strip length (m)"]) == ["0.6-0.7", "1-1.1"]
+    assert (t.courses + t["left out"] == 1).all()
+    ok = t[t.courses > 0]
+    assert ((ok["per-tick accuracy"] >= 0) & (ok["per-tick accuracy"] <= 1)).all()
+    assert (ok.ticks.diff().dropna() > 0).all()  # longer strips, longer walks
+    with pytest.raises(ValueError, match="n_courses"):
+        course_studies.strip_length_study(clf, 0)

@@ -13,7 +13,9 @@ Every table here is computed from a trained :class:`~.classifier.OnlineClassifie
   settled, with the trunk's and the feet's boundaries);
 - :func:`window_study`: window length (ticks and gait periods) against window accuracy, per-tick
   accuracy and detection, raw and filtered;
-- :func:`unseen_conditions`: conditions the classifier never saw in training.
+- :func:`unseen_conditions`: conditions the classifier never saw in training;
+- :func:`strip_length_study`: the course gap against the strips' length (the default strips of
+  0.6-0.9 m are barely longer than the footprint plus a window).
 """
 
 from __future__ import annotations
@@ -37,6 +39,9 @@ __all__ = [
     "course_gap",
     "window_study",
     "unseen_conditions",
+    "strip_length_study",
+    "STRIP_LENGTHS",
+    "STRIP_SEED",
     "UNSEEN_SEED",
 ]
 
@@ -47,6 +52,10 @@ RULES: tuple[tuple[str, str, dict], ...] = (
     ("majority of the last 10 ticks", "majority", {"window": 10}),
     (f"HMM filter, {HAZARD_PER_MIN:g} changes/min", "filter", {"per_minute": HAZARD_PER_MIN}),
 )
+#: Strip lengths (m) of :func:`strip_length_study`: ``strip_course``'s default, then longer.
+STRIP_LENGTHS: tuple[tuple[float, float], ...] = ((0.6, 0.9), (1.5, 2.0), (3.0, 3.5))
+#: Base seed of the courses of :func:`strip_length_study` (no other study walks them).
+STRIP_SEED = 5_000_000
 #: Base seed of the runs under unseen conditions (never used for training).
 UNSEEN_SEED = 2_000_003
 
@@ -180,3 +189,39 @@ def unseen_conditions(clf, budget: OnlineBudget, walks, runs_per_terrain: int = 
     out = pd.Series(rows, name="window accuracy").to_frame()
     out["drop"] = out.iloc[0, 0] - out["window accuracy"]
     return out
+
+
+def strip_length_study(
+    clf, n_courses: int, n_patches: int = 3, lengths=STRIP_LENGTHS, seed: int = STRIP_SEED
+) -> pd.DataFrame:
+    """Raw per-tick accuracy (boundaries by the feet) on courses of ``n_patches`` strips of each
+    length range of ``lengths`` (m): every tick, and the ticks at least 4 and 8 s after a
+    boundary. The same seeds for every length; strips 10 m wide, so that no course leaves its
+    ground sideways whatever its length. Courses that flip or leave the ground are left out and
+    counted."""
+    from ...checks import check_count
+    from ...sim import simulate_course, strip_course
+
+    check_type(clf, "clf", OnlineClassifier)
+    n_courses = check_count(n_courses, "n_courses")
+    rows = []
+    for lo, hi in lengths:
+        runs = []
+        for i in range(n_courses):
+            layout = strip_course(seed + i, n_patches=n_patches, length=(lo, hi), width=10.0)
+            run = simulate_course(layout, seed + i, REALISTIC_OPTIONS, keep_trajectory=False)
+            if run.reason == 0:
+                runs.append(run)
+        ev = evaluate_courses({"c": clf}, runs, "raw", truth="feet")["c"]
+        rows.append(
+            {
+                "strip length (m)": f"{lo:g}-{hi:g}",
+                "courses": len(runs),
+                "left out": n_courses - len(runs),
+                "per-tick accuracy": ev.accuracy,
+                "accuracy >= 4 s after a boundary": ev.settled_accuracy(4.0),
+                "accuracy >= 8 s after a boundary": ev.settled_accuracy(8.0),
+                "ticks": len(ev.ticks),
+            }
+        )
+    return pd.DataFrame(rows)
