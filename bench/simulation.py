@@ -22,12 +22,13 @@ from thesislib import sim
 TERRAINS = ("concrete", "rock", "foam", "ice", "grass", "swamp", "sand")
 
 
-def bare_rollout(n_runs: int, nthread: int) -> float:
+def bare_rollout(n_runs: int, nthread: int, base=None) -> float:
     """Time only ``mujoco.rollout`` (:meth:`Runner.rollout`) on the very models, initial states
-    and controls the generator uses (:meth:`Runner.prepare`, outside the timing)."""
-    per = n_runs // len(TERRAINS)
+    and controls the generator uses (:meth:`Runner.prepare`, outside the timing); ``base``: the
+    compiled scene (default today's; ``bench/step_cuts.py`` passes its candidates)."""
+    per = max(1, n_runs // len(TERRAINS))
     total = 0.0
-    with sim.Runner(per, nthread) as runner:
+    with sim.Runner(per, nthread, base=base) as runner:
         for t in TERRAINS:
             seeds = sim.run_seeds(t, 0.05, per, 123)
             draws, _, phys = sim.draw_runs(t, seeds, 0.05)

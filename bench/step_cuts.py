@@ -17,11 +17,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import mujoco
+from simulation import bare_rollout  # bench/simulation.py, beside this script
 
-from thesislib import sim
 from thesislib.experiments.fidelity import step as fidelity
 from thesislib.sim.model import _Base, load_model
 
@@ -44,18 +43,7 @@ def base_with(opt: dict) -> _Base:
 
 def step_seconds(base: _Base, runs: int) -> float:
     """Seconds of ``mujoco.rollout`` alone for ``runs`` runs on a terrain mix (one thread)."""
-    terrains = ("concrete", "rock", "foam", "ice", "grass", "swamp", "sand")
-    per = max(1, runs // len(terrains))
-    total = 0.0
-    with sim.Runner(per, 1, base=base) as runner:
-        for t in terrains:
-            seeds = sim.run_seeds(t, 0.05, per, 123)
-            draws, _, phys = sim.draw_runs(t, seeds, 0.05)
-            batch = runner.prepare(draws, phys)
-            t0 = time.perf_counter()
-            runner.rollout(batch)
-            total += time.perf_counter() - t0
-    return total
+    return bare_rollout(runs, 1, base=base)
 
 
 def main():

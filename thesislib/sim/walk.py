@@ -24,6 +24,7 @@ from ..robot.cpg import cpg_outputs, cpg_period, motor_to_angle, tripod_commands
 from ..robot.sensors import N_ANGLES, SENSOR_NAMES
 from ..robot.servo import beyond_envelope, servo_power
 from .batch import RunOptions, _n_threads, readout, servo_targets
+from .controller import GaitController, controller_gaits
 from .course import CourseLayout, _compile, _draw_course, _mesh_depth
 from .model import (
     _STATE_SPEC,
@@ -152,30 +153,6 @@ class CourseRun:
         return np.arctan2(self.cpg[:, 1], self.cpg[:, 0])
 
 
-class GaitController:
-    """The interface of a closed-loop gait controller for :func:`simulate_course`.
-
-    The walk calls :meth:`check_layout` with the layout it walks and :meth:`reset` once, then
-    after every tick :meth:`choose` with that tick's sensors (noise included), extra channels
-    and CPG phase; it returns the (integer) index into :attr:`gaits` of the gait whose command
-    the next tick sends. The CPG keeps its state across a switch and takes the new gait's
-    weights.
-    """
-
-    gaits: tuple = ()
-    initial: int = 0
-
-    def check_layout(self, layout: CourseLayout) -> None:
-        """Refuse (``ValueError``) a layout the controller was not built for (default: any
-        layout is fine)."""
-
-    def reset(self) -> None:  # pragma: no cover - interface
-        pass
-
-    def choose(self, tick: int, values: np.ndarray, extras: dict, phase: float) -> int:
-        raise NotImplementedError
-
-
 def _leg_dofs(model: mujoco.MjModel) -> np.ndarray:
     jnt = model.actuator_trnid[:, 0]
     return model.jnt_dofadr[jnt].astype(int)
@@ -201,36 +178,6 @@ class _Walk:
     noise: np.ndarray | None
 
 
-def _controller_gaits(controller, layout: CourseLayout) -> tuple:
-    """The controller's gaits (checked), after checking its interface, initial gait and layout
-    (its ``layout`` attribute, when set, and its :meth:`GaitController.check_layout`)."""
-    from ..robot.gaits import get_gait
-
-    missing = [k for k in ("gaits", "initial", "reset", "choose") if not hasattr(controller, k)]
-    if missing:
-        raise TypeError(
-            f"controller must be a GaitController (gaits, initial, reset(), choose()); "
-            f"{type(controller).__name__} lacks {missing}"
-        )
-    names = controller.gaits
-    if isinstance(names, str) or not hasattr(names, "__iter__") or not len(names):
-        raise ValueError(f"controller.gaits must be a non-empty sequence of gaits, got {names!r}")
-    gaits = tuple(get_gait(g) for g in names)
-    check_index(controller.initial, "controller.initial", len(gaits), "controller.gaits")
-    check = getattr(controller, "check_layout", None)  # duck-typed controllers may lack it
-    if check is not None:
-        check(layout)
-    bound = getattr(controller, "layout", None)
-    if bound is not None and bound != layout:
-        raise ValueError(
-            f"the controller ({type(controller).__name__}) was built for another layout "
-            f"(terrains {getattr(bound, 'terrains', bound)}, start {getattr(bound, 'start', '?')}"
-            f") than the walk's (terrains {layout.terrains}, start {layout.start}): build it "
-            "for this layout"
-        )
-    return gaits
-
-
 def _prepare(layout, seed, options, gait, controller) -> _Walk:
     from ..robot.gaits import get_gait
 
@@ -242,7 +189,7 @@ def _prepare(layout, seed, options, gait, controller) -> _Walk:
     options = RunOptions() if options is None else options
     check_type(options, "options", RunOptions, "a RunOptions (e.g. REALISTIC_OPTIONS) or None")
     if controller is not None:
-        gaits = _controller_gaits(controller, layout)
+        gaits = controller_gaits(controller, layout)
         cpg0 = gaits[int(controller.initial)].cpg
     elif gait is not None:
         gaits = (get_gait(gait),)
