@@ -235,7 +235,7 @@ for i, c in enumerate(costs.cost):  # a bar cut at the top says its value
         axes[0].annotate(f"{c:.2f}", (i, top), ha="center", va="bottom", fontsize=8)
 axes[0].set_ylabel("kJ per delivered metre")
 axes[0].set_title(f"{budget.courses} missions of {budget.course_patches} patches (95 % intervals)")
-axes[0].tick_params(axis="x", rotation=20)
+plt.setp(axes[0].get_xticklabels(), rotation=20, ha="right")  # long names apart
 per = results.assign(kj_m=results.electrical / results.distance / 1e3)
 per = per.pivot_table(index="course", columns="controller", values="kj_m")
 for c in ("switching", "oracle", "best_fixed", "default"):
@@ -245,6 +245,7 @@ axes[1].scatter(failed.course, failed.electrical / failed.distance / 1e3, s=90, 
                 edgecolors="r", label="failed mission")  # fmt: skip
 axes[1].set_yscale("log")
 axes[1].set_xlabel("course")
+axes[1].xaxis.set_major_locator(plt.MaxNLocator(integer=True))  # courses are numbered
 axes[1].set_ylabel("kJ per metre of the course")
 axes[1].legend(fontsize=8)
 save_figure(fig, "gait_missions.png")
