@@ -90,7 +90,7 @@ xor_summary
 
 # %%
 xor_datasets = [make_xor(seed=obs) for obs in range(len(xor_runs))]
-fig = study.minimal_xor_figure(xor_runs, xor_datasets)
+fig = pruning_figures.minimal_xor_figure(xor_runs, xor_datasets)
 save_figure(fig, "fig3.12_minimal_xor_networks")
 plt.show()
 
@@ -201,7 +201,7 @@ table.sort_values("connections", ascending=False).head(8)
 # surviving paths weigh them.
 
 # %%
-fig = study.traced_digit_figure(mnist_runs[0], Xte, yte, digit=5)
+fig = pruning_figures.traced_digit_figure(mnist_runs[0], Xte, yte, digit=5)
 save_figure(fig, "fig3.14_traced_digit_5")
 plt.show()
 

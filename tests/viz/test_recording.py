@@ -358,7 +358,7 @@ def test_gait_plots_name_units_and_keep_legends_off_the_curves(gait_ice):
 
 def test_training_view_keeps_100_neurons_apart_and_shares_the_layout(tmp_path):
     from thesislib.viz.recording import read_blueprint
-    from thesislib.viz.recording.training_views import NETWORK_BOUNDS
+    from thesislib.viz.recording.network_views import NETWORK_BOUNDS
 
     X, y = make_xor(0)
     net = FeedForwardNetwork([2, 100, 1], seed=1)
@@ -419,7 +419,7 @@ def _synthetic_pruning_run():
 
 def test_pruning_view_marks_accepted_and_rejected_steps(tmp_path):
     from thesislib.viz.recording import read_blueprint, record_pruning
-    from thesislib.viz.recording.training_views import NETWORK_BOUNDS
+    from thesislib.viz.recording.network_views import NETWORK_BOUNDS
 
     steps, history = _synthetic_pruning_run()
     path = tmp_path / "prune.rrd"
@@ -691,7 +691,7 @@ def test_training_view_colours_train_and_validation_apart(tmp_path):
 
 
 def test_pruned_layer_neurons_grow_when_few_are_left():
-    from thesislib.viz.recording.training_views import neuron_radii
+    from thesislib.viz.recording.network_views import neuron_radii
 
     net = FeedForwardNetwork([2, 100, 1], seed=0)
     r = neuron_radii(net)

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from ..config import build_dir
 from ..store import atomic_write_text, sha256_file
+from .executed import finish_progress_bars
 
 __all__ = [
     "NotebookError",
@@ -159,6 +160,7 @@ def run_notebook(
         # the executed copy is a plain notebook: not paired with a script (opened in
         # JupyterLab, jupytext would otherwise write a .py beside it on save)
         nb.metadata.get("jupytext", {}).pop("formats", None)
+        finish_progress_bars(nb)  # tqdm widgets -> their final text (no widget manager needed)
         atomic_write_text(executed, nbformat.writes(nb))
         shutil.rmtree(sockets, ignore_errors=True)
     return RunResult(path, executed, time.perf_counter() - t0)

@@ -24,6 +24,7 @@ from .model import (
     load_model,
     model_hash,
 )
+from .mujoco_log import route_mujoco_log
 from .physics import MAX_AMPLITUDE, ClippedFeatureWarning, clipped_counts, terrain_physics
 from .runs import RunTrajectory, SimResult, run_seeds, simulate, simulate_run, simulate_seeds
 from .sweep import (
@@ -37,6 +38,8 @@ from .sweep import (
     sweep_fingerprint,
 )
 from .walk import CourseRun, simulate_course
+
+route_mujoco_log()  # MuJoCo's warnings to build/mujoco.log, not MUJOCO_LOG.TXT in the cwd
 
 __all__ = [
     "SENSOR_NAMES",

@@ -3,8 +3,9 @@ and the pruning methods compared on MNIST.
 
 :func:`minimal_xor_figure` draws minimal XOR networks with the two lines their hidden neurons
 draw in the input plane; :func:`traced_digit_figure` traces one MNIST test image through the
-pruned network. Both are used by ``notebooks/05_pruning_xor_mnist.py`` (through
-:mod:`thesislib.experiments.pruning.study`). :func:`methods_figure` draws test accuracy against
+pruned network. Both are used by ``notebooks/05_pruning_xor_mnist.py`` beside the runs of
+:mod:`thesislib.experiments.pruning.study` (which draws no figure of this module: the study
+owns the runs, this module the drawings). :func:`methods_figure` draws test accuracy against
 live synapses for every method of :mod:`~thesislib.experiments.pruning.methods`;
 :func:`selection_figure` the input-selection study of
 :mod:`~thesislib.experiments.pruning.selection`.

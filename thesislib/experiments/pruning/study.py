@@ -20,11 +20,8 @@ from ...pruning import (
     trajectory_matrix,
 )
 from ..timing import best_time
-from .figures import minimal_xor_figure, traced_digit_figure
 
 __all__ = [
-    "minimal_xor_figure",
-    "traced_digit_figure",
     "structure_comparison",
     "mnist_key",
     "mnist_protocol_runs",

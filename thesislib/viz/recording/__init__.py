@@ -8,7 +8,9 @@ views are rerun recordings, replayed with ``rerun path.rrd``:
   ``follow_view_3d``, ``series_view``, ``fixed_view_2d``: same panels, a camera that follows
   the robot, plots named with units whose legends keep off the curves);
 - :mod:`~thesislib.viz.recording.training_views` :func:`record_training`,
-  :func:`record_xor_views`; :mod:`~thesislib.viz.recording.pruning_views` :func:`record_pruning`;
+  :mod:`~thesislib.viz.recording.pruning_views` :func:`record_pruning` (both draw the network
+  with :mod:`~thesislib.viz.recording.network_views`), :mod:`~thesislib.viz.recording.xor_views`
+  :func:`record_xor_views` (both for XOR);
 - :mod:`~thesislib.viz.recording.gait` :func:`record_gait`;
 - :mod:`~thesislib.viz.recording.crossing` :func:`record_crossing` (a walk across terrain
   patches with the online classifier's prediction and confidence beside the true terrain);
@@ -26,7 +28,8 @@ from .crossing import record_crossing
 from .gait import record_gait
 from .pruning_views import record_pruning
 from .rrd import logged, read_blueprint, read_rrd
-from .training_views import record_training, record_xor_views
+from .training_views import record_training
+from .xor_views import record_xor_views
 
 __all__ = [
     "RECORDINGS_DIR",

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from ...config import recordings_dir
 from .gait import record_gait
-from .training_views import record_xor_views
+from .xor_views import record_xor_views
 
 
 def main(argv: list[str] | None = None) -> int:

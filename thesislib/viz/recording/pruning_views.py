@@ -2,7 +2,7 @@
 
 One network drawing per step on the ``pruning_step`` timeline (lines vanish as synapses are
 removed, dead neurons disappear; drawn with
-:mod:`~thesislib.viz.recording.training_views`' helpers), Table 5.2's values as series (synapse
+:mod:`~thesislib.viz.recording.network_views`), Table 5.2's values as series (synapse
 counts as log10), every step marked accepted or rejected and written to a text log with the
 live structure.
 """
@@ -14,6 +14,16 @@ from pathlib import Path
 
 import numpy as np
 
+from .network_views import (
+    ACCEPTED_RGB8,
+    ACCURACY_UNIT,
+    COUNT_UNIT,
+    GREY_RGB8,
+    LOG_COUNT_UNIT,
+    NETWORK_BOUNDS,
+    REJECTED_RGB8,
+    log_network,
+)
 from .rrd import (
     PALETTE_RGB8,
     blueprint,
@@ -23,16 +33,6 @@ from .rrd import (
     send_series,
     series_view,
     view_height_px,
-)
-from .training_views import (
-    _ACCEPTED_RGB8,
-    _GREY_RGB8,
-    _REJECTED_RGB8,
-    ACCURACY_UNIT,
-    COUNT_UNIT,
-    LOG_COUNT_UNIT,
-    NETWORK_BOUNDS,
-    _log_network,
 )
 
 __all__ = ["record_pruning"]
@@ -133,9 +133,9 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
     with recording("thesislib_pruning", path, recording_id) as rec:
         for k, net in enumerate(steps):
             rec.set_time("pruning_step", sequence=k)
-            _log_network(rec, "network", net)
+            log_network(rec, "network", net)
             rec.log("network/structure", rr.TextDocument(str(net.live_structure())))
-            colour = {"accepted": _ACCEPTED_RGB8, "rejected": _REJECTED_RGB8}.get(status[k])
+            colour = {"accepted": ACCEPTED_RGB8, "rejected": REJECTED_RGB8}.get(status[k])
             rec.log(
                 "pruning/log",
                 rr.TextLog(
@@ -214,7 +214,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
 
         shares = [2, 1, 2]
         height = [view_height_px((k, sum(shares))) for k in shares]
-        rejected_marker = points("rejected step", _REJECTED_RGB8, "cross", 7.0)
+        rejected_marker = points("rejected step", REJECTED_RGB8, "cross", 7.0)
         syn_view = series_view(
             "pruning/synapses",
             "synapses left",
@@ -226,7 +226,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
                 "/pruning/synapses/accepted_net": lines(
                     "accepted network (drawn)", PALETTE_RGB8[0]
                 ),
-                "/pruning/synapses/synapses_left": points("candidate (Table 5.2)", _GREY_RGB8),
+                "/pruning/synapses/synapses_left": points("candidate (Table 5.2)", GREY_RGB8),
                 "/pruning/synapses/rejected_step": rejected_marker,
             },
         )
@@ -240,7 +240,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
             height_px=height[1],
             overrides={
                 "/pruning/neurons/accepted_net": lines("accepted network (drawn)", PALETTE_RGB8[0]),
-                "/pruning/neurons/input_neurons_left": points("candidate", _GREY_RGB8),
+                "/pruning/neurons/input_neurons_left": points("candidate", GREY_RGB8),
             },
         )
         acc_values = [v for k, v in values.items() if k.startswith("accuracy/")]
@@ -259,13 +259,13 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
                     "validation, accepted network", PALETTE_RGB8[0]
                 ),
                 "/pruning/accuracy/accepted_step": points(
-                    "accepted step (validation)", _ACCEPTED_RGB8, "circle", 6.0
+                    "accepted step (validation)", ACCEPTED_RGB8, "circle", 6.0
                 ),
                 "/pruning/accuracy/rejected_step": points(
-                    "rejected step (validation)", _REJECTED_RGB8, "cross", 7.0
+                    "rejected step (validation)", REJECTED_RGB8, "cross", 7.0
                 ),
                 "/pruning/accuracy/after_pruning": points(
-                    "candidate before retraining", _GREY_RGB8, "diamond", 3.0
+                    "candidate before retraining", GREY_RGB8, "diamond", 3.0
                 ),
                 "/pruning/accuracy/test": points("test, candidate", PALETTE_RGB8[4], "square", 3.0),
             },
