@@ -41,8 +41,9 @@ Command line::
     python -m thesislib.runner notebooks/*.py [--jobs N] [--timeout 3600] [--force] [--out DIR]
 """
 
-from .cli import main, timings_path
+from .cli import main
 from .execute import NotebookError, RunResult, run_key, run_notebook, up_to_date
+from .timings import timings_path
 
 __all__ = ["NotebookError", "RunResult", "run_notebook", "run_key", "up_to_date", "main",
            "timings_path"]  # fmt: skip

@@ -16,13 +16,9 @@ from ..store import atomic_write_text, sha256_file
 from .execute import library_hash, record_path, run_key, up_to_date
 from .needs import PlanError, plan, read_needs
 from .schedule import Outcome, run_jobs
+from .timings import timings_path
 
 __all__ = ["main", "timings_path"]
-
-
-def timings_path(out: Path | None = None) -> Path:
-    """``build/notebooks/timings.json`` (or in ``--out``): the times of the last run."""
-    return (out or build_dir() / "notebooks") / "timings.json"
 
 
 def _positive(what: str, meaning: str):
@@ -224,9 +220,13 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)  # fmt: skip
         return 1
     if not args.no_report:
-        from .report import write_report
+        from .report import ReportError, write_report
 
-        index = write_report(notebooks, out=args.out)
+        try:
+            index = write_report(notebooks, out=args.out)
+        except (ReportError, OSError) as exc:  # an input of the report named, no traceback
+            print(f"error: the report was not written: {exc}", file=sys.stderr)
+            return 1
         print(f"[runner] report: {index}")
     return 0
 

@@ -1,13 +1,23 @@
 """``build/report/``: the page a reader opens after ``make figures``.
 
-:func:`write_report` writes ``index.html`` and one page per executed notebook
-(``NN_name.html``, nbconvert's HTML of ``build/notebooks/NN_name.ipynb``: the cells, their
-tables and the figures they wrote, embedded as data). The index shows the run (scale, date,
-commit, cores, total wall and CPU time), links every notebook's page with its wall and CPU
-time, and holds the thesis-against-reproduction table that notebook 10 writes
-(``figures/thesis_vs_reproduction``). A page is rewritten only when its executed notebook is
-newer, so a run with nothing to do stays fast. Every page is self-contained: nothing is loaded
-from the network, and every link points at a file of the report or the executed notebooks.
+:func:`write_report` writes ``index.html`` and one page per executed notebook (``NN_name.html``,
+:mod:`.report_pages`). The index shows:
+
+- a banner when the run is not at full scale (on every page: its numbers are not the thesis's);
+- the run (scale, date, commit, cores, total wall and CPU time);
+- where the outputs are: ``figures/``, ``figures/thesis_vs_reproduction.md``, every recording
+  with the command that opens it, MuJoCo's log (``build/mujoco.log``) when it has lines;
+- the thesis-against-reproduction table that notebook 10 writes
+  (``figures/thesis_vs_reproduction.csv``), each reason said once: a reason several numbers
+  share is a numbered note under the table, referenced from each row;
+- every notebook: what it reproduces (the README's notebook table), its status, wall and CPU
+  time, and the warnings its outputs show that its text does not explain.
+
+Every page is self-contained: nothing is loaded from the network, and every link points at a
+file of the report, the executed notebooks, ``figures/`` or ``recordings/``. The inputs are
+checked before anything is written: a ``timings.json`` of another shape, a table that is empty,
+binary or lacks its columns, an executed notebook that is not one, and a report folder that is
+a file each raise :class:`ReportError` naming the file and what is wrong.
 """
 
 from __future__ import annotations
@@ -15,18 +25,28 @@ from __future__ import annotations
 import html
 import json
 import os
-import re
 from pathlib import Path
 
-from ..config import build_dir, figures_dir
-from ..store import atomic_write_text
+from ..config import ROOT, build_dir, figures_dir
+from .executed import output_warnings
+from .readme_tables import notebook_table
+from .report_pages import (
+    CSS,
+    ReportError,
+    banner,
+    link,
+    page_is_current,
+    read_executed,
+    source_key,
+    write_page,
+)
+from .timings import TimingsError, read_timings
 
-__all__ = ["report_dir", "write_report", "REPRO_TABLE"]
+__all__ = ["report_dir", "write_report", "REPRO_TABLE", "ReportError", "unexplained_warnings"]
 
 REPRO_TABLE = "thesis_vs_reproduction"
 """The table of notebook 10 the index shows (``figures/thesis_vs_reproduction.csv`` / ``.md``)."""
-
-_EXTERNAL_SCRIPT = re.compile(r"<script[^>]*\bsrc=\"https?://[^\"]*\"[^>]*>\s*</script>", re.S)
+_REPRO_COLUMNS = ("thesis", "ours", "reason")
 
 
 def report_dir(out: Path | None = None) -> Path:
@@ -35,77 +55,224 @@ def report_dir(out: Path | None = None) -> Path:
     return (Path(out).parent if out is not None else build_dir()) / "report"
 
 
-_CSS = """
-body { font-family: system-ui, sans-serif; max-width: 80rem; margin: 2rem auto; padding: 0 1rem;
-       color: #222; }
-table { border-collapse: collapse; margin: 1rem 0; font-size: 0.9rem; }
-th, td { border: 1px solid #ccc; padding: 0.25rem 0.5rem; text-align: left; vertical-align: top; }
-th { background: #f3f3f3; }
-td.num { text-align: right; font-variant-numeric: tabular-nums; }
-nav { background: #f6f6f6; padding: 0.5rem 1rem; border-bottom: 1px solid #ddd;
-      font-family: system-ui, sans-serif; }
-"""
+def _md_inline(text: str, folder: Path) -> str:
+    """A README table cell (markdown) as HTML: code spans and links (relative ones made
+    relative to the report's ``folder``)."""
+    import re
+
+    out, pos = [], 0
+    for m in re.finditer(r"`([^`]+)`|\[([^\]]+)\]\(([^)\s]+)\)", text):
+        out.append(html.escape(text[pos : m.start()]))
+        if m.group(1) is not None:
+            out.append(f"<code>{html.escape(m.group(1))}</code>")
+        else:
+            target = m.group(3)
+            label = _md_inline(m.group(2), folder)
+            if re.match(r"^[a-z]+:", target):
+                out.append(f'<a href="{html.escape(target)}">{label}</a>')
+            else:
+                href = os.path.relpath(ROOT / target, folder)
+                out.append(f'<a href="{html.escape(href)}">{label}</a>')
+        pos = m.end()
+    out.append(html.escape(text[pos:]))
+    return "".join(out)
 
 
-def _nav(stem: str, notebook_href: str) -> str:
-    return (
-        f'<nav><a href="index.html">report index</a> &middot; {html.escape(stem)} &middot; '
-        f'<a href="{html.escape(notebook_href)}">executed notebook (.ipynb)</a></nav>'
+def unexplained_warnings(nb) -> list:
+    """The warnings ``nb``'s outputs show (:func:`.executed.output_warnings`) that its text does
+    not explain: neither the markdown cell before the warning's cell nor the one after it names
+    the warning's category (``ConvergenceWarning``)."""
+    cells = nb.get("cells", [])
+
+    def prose(k: int) -> str:
+        ok = 0 <= k < len(cells) and cells[k].get("cell_type") == "markdown"
+        return cells[k].get("source", "") if ok else ""
+
+    return [w for w in output_warnings(nb)
+            if w.category not in prose(w.cell - 1) + prose(w.cell + 1)]  # fmt: skip
+
+
+def _outputs(stem: str, out: Path | None) -> list[Path]:
+    """The files the notebook's last successful run wrote (its ``.run.json``), in order."""
+    from .execute import record_path
+
+    rec = record_path(Path(stem), out)
+    try:
+        doc = json.loads(rec.read_text())
+    except (OSError, ValueError):
+        return []
+    outs = doc.get("outputs") if isinstance(doc, dict) else None
+    return sorted(Path(p) for p in outs) if isinstance(outs, dict) else []
+
+
+def _shown(path: Path) -> str:
+    """``path`` relative to the repository when inside it (as a reader types it there)."""
+    try:
+        return str(Path(path).resolve().relative_to(ROOT))
+    except ValueError:
+        return str(Path(path).resolve())
+
+
+def _open_command(path: Path) -> str:
+    return f"rerun {_shown(path)}"
+
+
+def _outputs_html(files: list[Path], folder: Path) -> str:
+    files = [f for f in files if f.is_file()]
+    if not files:
+        return "no files recorded"
+    items = []
+    for f in files:
+        if f.suffix == ".rrd":
+            items.append(f"{link(f, folder)} (open with <code>{html.escape(_open_command(f))}"
+                         "</code>)")  # fmt: skip
+        else:
+            items.append(link(f, folder))
+    return ", ".join(items)
+
+
+def _warnings_html(warnings) -> str:
+    return "".join(
+        f'<li class="thesis-warn">cell {w.cell}: <code>{html.escape(w.category)}</code>: '
+        f"{html.escape(w.message[:200])}</li>"
+        for w in warnings
     )
 
 
-def _page(executed: Path, page: Path, stem: str) -> None:
-    import nbformat
-    from nbconvert import HTMLExporter
+def _header(stem, described, files, warnings, scale, folder) -> str:
+    what = described.get(stem)
+    what = _md_inline(what, folder) if what else "(not in the README's notebook table)"
+    parts = [banner(scale), '<div class="thesis-about">',
+             f"<p><strong>Reproduces:</strong> {what}</p>",
+             f"<p><strong>Files it wrote:</strong> {_outputs_html(files, folder)}</p>"]  # fmt: skip
+    if warnings:
+        parts.append(f"<p><strong>Warnings in its outputs that its text does not explain:"
+                     f"</strong></p><ul>{_warnings_html(warnings)}</ul>")  # fmt: skip
+    parts.append("</div>")
+    return "".join(parts)
 
-    nb = nbformat.read(executed, as_version=4)
-    exporter = HTMLExporter(template_name="lab")
-    body, _ = exporter.from_notebook_node(nb, resources={"metadata": {"name": stem}})
-    body = _EXTERNAL_SCRIPT.sub("", body)  # offline: no require.js / MathJax from a CDN
-    href = os.path.relpath(executed, page.parent)
-    body = re.sub(r"(<body[^>]*>)", lambda m: m.group(1) + _nav(stem, href), body, count=1)
-    atomic_write_text(page, body)
+
+def _read_repro(figures: Path):
+    """The thesis-vs-reproduction table, or ``None`` when notebook 10 has not written it."""
+    import pandas as pd
+
+    csv = figures / f"{REPRO_TABLE}.csv"
+    if not csv.is_file():
+        return None
+    try:
+        df = pd.read_csv(csv)
+    except (ValueError, UnicodeDecodeError, pd.errors.ParserError) as err:
+        raise ReportError(
+            f"{csv} cannot be read as a table ({type(err).__name__}: {str(err)[:160]}); "
+            "run notebook 10 again to write it"
+        ) from None
+    missing = [c for c in _REPRO_COLUMNS if c not in df.columns]
+    if missing or df.empty:
+        what = f"lacks the columns {missing}" if missing else "has no rows"
+        raise ReportError(f"{csv} {what} (columns: {list(df.columns)}); run notebook 10 again")
+    return df
+
+
+def _repro_html(df, folder: Path, figures: Path) -> str:
+    if df is None:
+        return f"<p>Not produced yet: notebook 10 writes <code>figures/{REPRO_TABLE}.md</code>.</p>"
+    reasons = df["reason"].fillna("").astype(str)
+    counts = reasons.value_counts()
+    shared = [r for r in dict.fromkeys(reasons) if r and counts[r] > 1]
+    note = {r: k + 1 for k, r in enumerate(shared)}
+    cols = list(df.columns)
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in cols)
+    rows = []
+    for _, r in df.iterrows():
+        cells = []
+        for c in cols:
+            v = r[c]
+            if c == "reason" and str(v) in note:
+                k = note[str(v)]
+                cells.append(f'<td><a href="#reason-{k}">note {k}</a></td>')
+            elif isinstance(v, float):
+                cells.append(f'<td class="num">{"" if v != v else f"{v:.3g}"}</td>')
+            else:
+                cells.append(f"<td>{html.escape('' if v is None else str(v))}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
+    notes = "".join(f'<li id="reason-{k}">{html.escape(r)}</li>' for r, k in note.items())
+    files = " &middot; ".join(
+        link(figures / f"{REPRO_TABLE}.{s}", folder)
+        for s in ("md", "csv")
+        if (figures / f"{REPRO_TABLE}.{s}").is_file()
+    )
+    return (f"<p>{files}</p><table><tr>{head}</tr>{''.join(rows)}</table>"
+            + (f"<p>Notes (a reason several rows share):</p><ol>{notes}</ol>" if notes else ""))  # fmt: skip
 
 
 def _fmt(x) -> str:
     return f"{x:.1f}" if isinstance(x, int | float) else html.escape(str(x))
 
 
-def _timings_table(doc: dict, pages: dict[str, str], order: list[str]) -> str:
+def _notebooks_html(doc, entries, order, folder) -> str:
     rows = []
     known = doc.get("notebooks", {})
     for name in order + [n for n in known if n not in order]:
         e = known.get(name, {"status": "not in this run"})
-        link = (
-            f'<a href="{html.escape(pages[name])}">{html.escape(name)}</a>'
-            if name in pages
-            else html.escape(name)
-        )
+        ent = entries.get(name, {})
+        page = ent.get("page")
+        shown = link(page, folder, name) if page else html.escape(name)
         last = e.get("last_run") or {}
         wall = e.get("wall_s", 0.0) if e.get("status") != "up to date" else last.get("wall_s", "")
         cpu = e.get("cpu_s", 0.0) if e.get("status") != "up to date" else last.get("cpu_s", "")
+        what = ent.get("what")
+        warn = ent.get("warnings", [])
+        left = (
+            f'<br><span class="thesis-warn">{len(warn)} unexplained warning(s)</span>'
+            if warn
+            else ""
+        )
         rows.append(
-            f"<tr><td>{link}</td><td>{html.escape(str(e.get('status', '')))}</td>"
+            f"<tr><td>{shown}</td><td>{_md_inline(what, folder) if what else ''}{left}</td>"
+            f"<td>{html.escape(str(e.get('status', '')))}</td>"
             f'<td class="num">{_fmt(wall)}</td><td class="num">{_fmt(cpu)}</td></tr>'
         )
     for name, e in doc.get("stages", {}).items():
         rows.append(
-            f"<tr><td>stage: {html.escape(name)}</td><td>{html.escape(str(e.get('status')))}"
-            f'</td><td class="num">{_fmt(e.get("wall_s", 0.0))}</td>'
+            f"<tr><td>stage: {html.escape(name)}</td><td></td>"
+            f"<td>{html.escape(str(e.get('status')))}</td>"
+            f'<td class="num">{_fmt(e.get("wall_s", 0.0))}</td>'
             f'<td class="num">{_fmt(e.get("cpu_s", 0.0))}</td></tr>'
         )
-    head = "<tr><th>notebook</th><th>this run</th><th>wall s</th><th>CPU s</th></tr>"
+    head = ("<tr><th>notebook</th><th>reproduces</th><th>this run</th><th>wall s</th>"
+            "<th>CPU s</th></tr>")  # fmt: skip
     return f"<table>{head}{''.join(rows)}</table>"
 
 
-def _repro_table() -> str:
-    import pandas as pd
+def _files_html(entries, folder) -> str:
+    parts = []
+    for stem, e in entries.items():
+        files = [f for f in e.get("files", []) if f.is_file()]
+        if files:
+            parts.append(f"<details><summary>{html.escape(stem)}: {len(files)} files</summary>"
+                         f"<p>{_outputs_html(files, folder)}</p></details>")  # fmt: skip
+    return "".join(parts) or "<p>No files recorded yet.</p>"
 
-    csv = figures_dir() / f"{REPRO_TABLE}.csv"
-    if not csv.is_file():
-        return f"<p>Not produced yet: notebook 10 writes <code>figures/{REPRO_TABLE}.md</code>.</p>"
-    df = pd.read_csv(csv)
-    return df.to_html(index=False, na_rep="", float_format=lambda v: f"{v:.3g}", border=0)
+
+def _where_html(entries, folder, figures) -> str:
+    from ..mujoco_log import mujoco_log_lines, mujoco_log_path
+
+    items = [f"<li>every figure and table in <code>{html.escape(_shown(figures))}/</code>, "
+             "each linked below under the notebook that wrote it</li>"]  # fmt: skip
+    repro = figures / f"{REPRO_TABLE}.md"
+    if repro.is_file():
+        items.append(f"<li>the thesis against this reproduction: {link(repro, folder)}</li>")
+    rrds = [f for e in entries.values() for f in e.get("files", []) if f.suffix == ".rrd"]
+    for f in dict.fromkeys(rrds):
+        items.append(f"<li>recording {link(f, folder)}: <code>{html.escape(_open_command(f))}"
+                     "</code></li>")  # fmt: skip
+    lines = mujoco_log_lines()
+    if lines:
+        items.append(f"<li>MuJoCo's log: {link(mujoco_log_path(), folder, 'build/mujoco.log')} "
+                     f"({len(lines)} lines, the last: <code>{html.escape(lines[-1][:160])}</code>"
+                     "); the runs that went unstable are dropped and counted by the notebooks "
+                     "that simulated them</li>")  # fmt: skip
+    return f"<ul>{''.join(items)}</ul>"
 
 
 def write_report(notebooks, out: Path | None = None) -> Path:
@@ -117,28 +284,46 @@ def write_report(notebooks, out: Path | None = None) -> Path:
         The notebooks of the run (in order); those without an executed copy are listed, unlinked.
     out : Path, optional
         The folder of the executed copies and ``timings.json`` (default ``build/notebooks``).
+
+    Raises
+    ------
+    ReportError
+        An input is not what it should be (module docstring), before anything is written.
+    NotADirectoryError
+        The report folder, or a folder above it, is a regular file.
     """
-    from .cli import timings_path
+    from ..checks import ensure_folder
+    from ..store import atomic_write_text
 
     executed_dir = Path(out) if out is not None else build_dir() / "notebooks"
     folder = report_dir(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    pages: dict[str, str] = {}
-    for nb in notebooks:
+    try:
+        doc = read_timings(out)
+    except TimingsError as err:
+        raise ReportError(str(err)) from None
+    scale = str(doc.get("scale", os.environ.get("SCALE", "quick")))
+    figures = figures_dir()
+    repro = _read_repro(figures)
+    described = notebook_table()
+    entries: dict[str, dict] = {}
+    for nb in notebooks:  # every executed copy read before anything is written
         stem = Path(nb).stem
         executed = executed_dir / f"{stem}.ipynb"
-        if not executed.is_file():
+        e = {"what": described.get(stem), "files": _outputs(stem, out)}
+        if executed.is_file():
+            e.update(nb=read_executed(executed), executed=executed, page=folder / f"{stem}.html")
+            e["warnings"] = unexplained_warnings(e["nb"])
+        entries[stem] = e
+    ensure_folder(folder, "the report folder")
+    for stem, e in entries.items():
+        if "nb" not in e:
             continue
-        page = folder / f"{stem}.html"
-        if not page.is_file() or page.stat().st_mtime_ns < executed.stat().st_mtime_ns:
-            _page(executed, page, stem)
-        pages[stem] = page.name
-    try:
-        doc = json.loads(timings_path(out).read_text())
-    except (OSError, ValueError):
-        doc = {}
+        header = _header(stem, described, e["files"], e["warnings"], scale, folder)
+        key = source_key(e["executed"], header)
+        if not page_is_current(e["page"], key):
+            write_page(e["nb"], e["executed"], e["page"], header, key)
     facts = [
-        ("scale", doc.get("scale", os.environ.get("SCALE", "quick"))),
+        ("scale", scale),
         ("date (UTC)", doc.get("date", "")),
         ("commit", doc.get("commit", "")),
         ("cores", doc.get("cores", "")),
@@ -155,18 +340,22 @@ def write_report(notebooks, out: Path | None = None) -> Path:
         f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>Terrain classification for a hexapod, reproduced: the report</title>
-<style>{_CSS}</style></head>
+<style>{CSS}</style></head>
 <body>
 <h1>Terrain classification for a hexapod, reproduced</h1>
+{banner(scale)}
 <p>The report of one <code>make figures</code> run: every notebook executed, with its outputs
-and the figures it wrote. The notebooks' sources are in <code>notebooks/</code>, every figure
-and table in <code>figures/</code>.</p>
+and the figures it wrote. The notebooks' sources are in <code>notebooks/</code>.</p>
 <h2>The run</h2>
 <table>{facts_html}</table>
+<h2>Where the outputs are</h2>
+{_where_html(entries, folder, figures)}
 <h2>The thesis against this reproduction</h2>
-{_repro_table()}
+{_repro_html(repro, folder, figures)}
 <h2>Notebooks</h2>
-{_timings_table(doc, pages, [Path(nb).stem for nb in notebooks])}
+{_notebooks_html(doc, entries, [Path(nb).stem for nb in notebooks], folder)}
+<h2>Files by notebook</h2>
+{_files_html(entries, folder)}
 </body></html>
 """,
     )

@@ -10,6 +10,7 @@ line ``python -m thesislib.sim``) and :mod:`~thesislib.sim.course` (grounds of t
 patches) with :mod:`~thesislib.sim.walk` (walks across them: :func:`~thesislib.sim.walk.simulate_course`). The public names of all of them are re-exported here.
 """
 
+from ..mujoco_log import route_mujoco_log
 from ..robot.sensors import SENSOR_NAMES, SENSOR_RANGES
 from .batch import BATCH, REALISTIC_OPTIONS, PreparedBatch, Runner, RunOptions, draw_runs
 from .course import CourseLayout, Patch, strip_course
@@ -24,7 +25,6 @@ from .model import (
     load_model,
     model_hash,
 )
-from .mujoco_log import route_mujoco_log
 from .physics import MAX_AMPLITUDE, ClippedFeatureWarning, clipped_counts, terrain_physics
 from .runs import RunTrajectory, SimResult, run_seeds, simulate, simulate_run, simulate_seeds
 from .sweep import (

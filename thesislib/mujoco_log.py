@@ -24,7 +24,7 @@ MUJOCO_LOG = "mujoco.log"
 
 def mujoco_log_path() -> Path:
     """``build/mujoco.log`` (in ``$THESIS_BUILD_DIR`` when set), absolute."""
-    from ..config import build_dir
+    from .config import build_dir
 
     return (build_dir() / MUJOCO_LOG).resolve()
 
