@@ -123,7 +123,7 @@ def test_pruning_recording_round_trip(tmp_path):
     texts = [t[0] for t in rec["/pruning/log"]["TextLog:text"]]
     assert all(("REJECTED" in texts[k]) == (k in rejected) for k in range(n))
     inputs = rec["/pruning/neurons/input_neurons_left"]
-    np.testing.assert_array_equal(_scalar(inputs), result.history["input neurons left"])
+    np.testing.assert_allclose(_scalar(inputs), np.log10(result.history["input neurons left"]))
     with pytest.raises(ValueError, match="networks for"):
         record_pruning(steps[:-1], result.history, tmp_path / "bad.rrd")
 
@@ -257,11 +257,14 @@ def _gappy_scalar(df):
 
 def _assert_legend_off_the_curves(rec, view):
     """The y range leaves the legend's corner free: all data below (top corner) or above
-    (bottom corner) the share of the axis a legend of that many lines needs (5 % each)."""
+    (bottom corner) the share of the axis a legend of that many lines needs (5 % each). A plot
+    of one series may hide its legend (its title names the series)."""
     series = _series_under(rec, view["origin"], view)
     assert series, view["name"]
     legend = view["PlotLegend"]
-    assert bool(_first(legend, "PlotLegend:visible")[0]), view["name"]
+    if not bool(_first(legend, "PlotLegend:visible")[0]):
+        assert len(series) == 1, f"{view['name']}: several series and no legend"
+        return
     corner = int(_first(legend, "PlotLegend:corner")[0])  # 1 LeftTop 2 RightTop 3/4 ...Bottom
     assert "ScalarAxis" in view, f"{view['name']}: no y range, the legend covers the curves"
     lo, hi = _first(view["ScalarAxis"], "ScalarAxis:range")[0]
@@ -428,9 +431,9 @@ def test_pruning_view_marks_accepted_and_rejected_steps(tmp_path):
     assert list(df["status"]) == ["initial", "accepted", "rejected", "accepted"]
     # input neurons have their own plot, not the synapse axis
     assert not [k for k in rec if k.startswith("/pruning/synapses/") and "input" in k]
-    inputs = rec["/pruning/neurons/input_neurons_left"]
-    np.testing.assert_array_equal(_scalar(inputs), [2, 2, 1, 2])
-    np.testing.assert_array_equal(_scalar(rec["/pruning/neurons/accepted_net"]), [2, 2, 2, 2])
+    inputs = rec["/pruning/neurons/input_neurons_left"]  # counts as log10, like the synapses
+    np.testing.assert_allclose(_scalar(inputs), np.log10([2, 2, 1, 2]))
+    np.testing.assert_allclose(_scalar(rec["/pruning/neurons/accepted_net"]), np.log10([2] * 4))
     # which steps were accepted / rejected, and the accepted network's accuracy (no dip)
     assert list(rec["/pruning/accuracy/rejected_step"]["pruning_step"]) == [2]
     assert list(rec["/pruning/accuracy/accepted_step"]["pruning_step"]) == [1, 3]
@@ -456,9 +459,17 @@ def test_pruning_view_marks_accepted_and_rejected_steps(tmp_path):
     views = _views(bp)
     names = {v["origin"]: v["name"] for v in views.values()}
     assert names["pruning/synapses"] == "synapses left (log10 of the count)"
-    assert names["pruning/neurons"] == "input neurons left (count)"
+    assert names["pruning/neurons"] == "input neurons left (log10 of the count)"
     assert names["pruning/accuracy"] == "accuracy (fraction correct)"
-    assert {v["class"] for v in views.values() if v["origin"] == "pruning/log"} == {"TextLog"}
+    # the steps, newest first and wrapped (a text log cuts long lines at the panel's edge)
+    assert {v["class"] for v in views.values() if v["origin"] == "pruning/steps"} == {
+        "TextDocument"
+    }
+    docs = [t[0] for t in rec["/pruning/steps"]["TextDocument:text"]]
+    assert (
+        docs[-1].splitlines()[0] == f"- {text[3]}" and docs[-1].splitlines()[-1] == f"- {text[0]}"
+    )
+    _assert_stacked_time_axes_line_up(bp)
     (network,) = [v for v in views.values() if v["origin"] == "network"]
     rng = _first(network["VisualBounds2D"], "VisualBounds2D:range")[0]
     np.testing.assert_allclose([rng["x_range"], rng["y_range"]], NETWORK_BOUNDS)  # no re-zoom
@@ -497,24 +508,44 @@ def _two_patch_walk():
     return run, OnlineClassifier(net, np.zeros(240), np.ones(240), window=20)
 
 
+def _terrain_per_tick(rec, kind: str, run) -> np.ndarray:
+    """The terrain index per tick from the per-terrain series ``terrain/<kind>/<name>`` (-1
+    where none has a value): each series holds its terrain's index where it is drawn."""
+    from thesislib.terrains import TERRAIN_NAMES
+
+    ticks = np.rint(run.time * 1e9).astype(np.int64)
+    out = np.full(len(ticks), -1)
+    for name in TERRAIN_NAMES:
+        df = rec.get(f"/terrain/{kind}/{name}")
+        if df is None:
+            continue
+        values = _gappy_scalar(df)
+        at = np.searchsorted(ticks, df["sim_time"].to_numpy())
+        drawn = np.isfinite(values)
+        assert (values[drawn] == TERRAIN_NAMES.index(name)).all(), name
+        assert (out[at[drawn]] == -1).all(), f"two terrains at one tick ({name})"
+        out[at[drawn]] = TERRAIN_NAMES.index(name)
+    return out
+
+
 def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
     from thesislib.sim import REALISTIC_OPTIONS, simulate_course
-    from thesislib.terrains import TERRAIN_NAMES
     from thesislib.viz.recording import read_blueprint, record_crossing
 
     run, clf = _two_patch_walk()
     path = record_crossing(run, clf, tmp_path / "crossing.rrd")
     rec, bp = read_rrd(path), read_blueprint(path)
     assert {"/world/patches/0_ice", "/world/patches/1_rock"} <= set(rec)
-    np.testing.assert_array_equal(_scalar(rec["/terrain/true"]), run.truth)
-    pred = _scalar(rec["/terrain/predicted"])
-    expect = clf.predict_run(run)[19:].argmax(axis=1)
-    np.testing.assert_array_equal(pred, expect)  # no prediction before the first full window
+    np.testing.assert_array_equal(_terrain_per_tick(rec, "true", run), run.truth)
+    pred = _terrain_per_tick(rec, "predicted", run)
+    expect = clf.predict_run(run).argmax(axis=1)
+    assert (pred[:19] == -1).all()  # no prediction before the first full window
+    np.testing.assert_array_equal(pred[19:], expect[19:])
     conf = _scalar(rec["/terrain/confidence"])
     assert ((conf > 0) & (conf <= 1)).all()
     assert len(rec["/terrain/log"]) >= 1
     legend = str(logged(rec["/terrain/legend"], "TextDocument:text", row=0))
-    assert all(t in legend for t in TERRAIN_NAMES)
+    assert "ice → rock" in legend
     views = _views(bp)
     (view3d,) = [v for v in views.values() if v["class"] == "3D"]
     assert _first(view3d["EyeControls3D"], "EyeControls3D:tracking_entity")[0] == (
@@ -533,9 +564,9 @@ def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
     path = record_crossing(run, None, tmp_path / "switching.rrd", probs=belief,
                            probs_label="belief", power=power)  # fmt: skip
     rec = read_rrd(path)
-    np.testing.assert_allclose(_scalar(rec["/power/total"]), power["total"], rtol=1e-6)
+    np.testing.assert_allclose(_scalar(rec["/power/total"]), power["total"] / 1e3, rtol=1e-6)
     names = [v["name"] for v in _views(read_blueprint(path)).values()]
-    assert any("belief" in n for n in names) and any("power" in n and "(W)" in n for n in names)
+    assert any("belief" in n for n in names) and any("power" in n and "(kW)" in n for n in names)
     with pytest.raises(ValueError, match=r"power\['total'\] must have shape"):
         record_crossing(run, None, path, probs=belief, power={"total": power["total"][:-1]})
 
@@ -599,22 +630,66 @@ def _view_heights(bp) -> dict:
     return out
 
 
+def _legend_entries(bp, key, series) -> int:
+    """The legend's lines: one per distinct series name (series sharing a name share a line)."""
+    over = _overrides(bp, key)
+    names = set()
+    for entity in series:
+        props = over.get(entity, {})
+        name = [v for c, v in props.items() if c.endswith(":names")]
+        names.add(str(name[0][0]) if name else entity)
+    return len(names)
+
+
 def _assert_legends_fit_in_pixels(rec, bp):
     """Every plot leaves its legend's corner free at its height on a 1366 x 768 screen: 18 px
-    per legend entry and 24 px of margin."""
+    per legend line and 24 px of margin, in the plot area (the view less its 44 px title bar
+    and time labels)."""
     heights = _view_heights(bp)
     for key, view in _views(bp).items():
         if view.get("class") != "TimeSeries":
             continue
         series = _series_under(rec, view["origin"], view)
+        if not bool(_first(view["PlotLegend"], "PlotLegend:visible")[0]):
+            assert len(series) == 1, view["name"]
+            continue
         lo, hi = _first(view["ScalarAxis"], "ScalarAxis:range")[0]
         data = np.concatenate(list(series.values()))
         data = data[np.isfinite(data)]
         free = (hi - data.max()) / (hi - lo)  # top corners: above the data
         if int(_first(view["PlotLegend"], "PlotLegend:corner")[0]) in (3, 4):
             free = (data.min() - lo) / (hi - lo)
-        need = (18 * len(series) + 24) / heights[key]
+        need = (18 * _legend_entries(bp, key, series) + 24) / (heights[key] - 44)
         assert free >= need - 1e-6, (view["name"], free, need, heights[key])
+        _assert_short_tick_labels(view, heights[key])
+
+
+def _assert_short_tick_labels(view, height_1366):
+    """The y range keeps the viewer's tick labels at 1 or 2 characters at both screen sizes:
+    values within (-9.5, 99.5), and at most ``MAX_PX_PER_UNIT`` (180) px per unit on a 1920 x
+    1080 screen (the viewer labels 0.1 steps from about 20 px apart: "0.5", "-0.3" widen the y
+    gutter and shift the time axis; measured in screenshots of rerun 0.41's web viewer)."""
+    from thesislib.viz.recording.rrd import MAX_PX_PER_UNIT
+
+    lo, hi = _first(view["ScalarAxis"], "ScalarAxis:range")[0]
+    assert -9.5 <= lo < hi <= 99.5, (view["name"], lo, hi)
+    plot_1920 = height_1366 * 970 / 658 - 44
+    assert plot_1920 / (hi - lo) <= MAX_PX_PER_UNIT * 1.01, (view["name"], lo, hi, plot_1920)
+
+
+def _assert_stacked_time_axes_line_up(bp, end_ns=None):
+    """Every time series view of a blueprint shows the same time range (so, with short y
+    labels, their time axes line up to the pixel); ``end_ns``: the last time shown."""
+    ranges = []
+    for view in _views(bp).values():
+        if view.get("class") != "TimeSeries":
+            continue
+        assert "TimeAxis" in view, view["name"]  # else each plot fits its own data
+        (rng,) = _first(view["TimeAxis"], "TimeAxis:view_range")
+        ranges.append(rng)
+    assert len(ranges) >= 2 and all(r == ranges[0] for r in ranges), ranges
+    if end_ns is not None:
+        assert ranges[0]["start"] == 0 and end_ns <= ranges[0]["end"] <= end_ns * 1.05
 
 
 def test_gait_views_colour_each_series_and_show_each_legend_entry(gait_ice):
@@ -746,10 +821,23 @@ def test_crossing_views_tell_true_from_predicted_and_name_the_terrain(crossings)
     rec, bp = read_rrd(path), read_blueprint(path)
     views = {v["origin"]: (k, v) for k, v in _views(bp).items()}
     over = _overrides(bp, views["terrain"][0])
-    true, pred = over["/terrain/true"], over["/terrain/predicted"]
-    assert np.abs(_colour(true).astype(int) - _colour(pred)).sum() > 300  # grey vs orange
-    assert true["SeriesLines:widths"][0] >= 2 * 3.0  # a band the dots (6 px) sit inside
-    assert "SeriesPoints:markers" in pred  # dots, not a second line on the first
+    shown = [k for k in rec if k.startswith(("/terrain/true/", "/terrain/predicted/"))]
+    assert shown and set(shown) <= set(over)
+    for entity in shown:
+        kind, name = entity.split("/")[2:]
+        assert name in TERRAIN_NAMES
+        props = over[entity]
+        # one legend line per terrain, named by it: the band and the dots share the name
+        assert [v for c, v in props.items() if c.endswith(":names")][0][0] == name
+        if kind == "true":
+            assert props["SeriesLines:widths"][0] >= 2 * 3.0  # a band the dots sit inside
+        else:
+            assert "SeriesPoints:markers" in props  # dots, not a second line on the first
+        other = f"/terrain/{'predicted' if kind == 'true' else 'true'}/{name}"
+        if other in over:  # the same terrain's band and dots: one hue, the dots darker
+            a, b = _colour(props).astype(int), _colour(over[other]).astype(int)
+            assert np.abs(a - b).sum() < 200
+    assert {"/terrain/true/ice", "/terrain/true/rock"} <= set(shown)
     # per tick, by name: the true terrain and the prediction (text panel and 3D label)
     probs = clf.predict_run(run)
     now = [t[0] for t in rec["/terrain/now"]["TextDocument:text"]]
@@ -768,10 +856,6 @@ def test_crossing_views_tell_true_from_predicted_and_name_the_terrain(crossings)
     above = logged(rec["/world/label"], "Points3D:positions")
     assert np.all(above[:, 2] > trunk[:, 2].min() + 0.1)
     assert np.abs(above[-1, :2] - trunk[-1, :2]).max() < 0.05
-    # the index legend comes first and whole: every name with its index
-    legend = str(logged(rec["/terrain/legend"], "TextDocument:text", row=0))
-    first = legend.split("\n\n")[0]
-    assert all(f"**{k}** {t}" in first for k, t in enumerate(TERRAIN_NAMES))
     assert {v["origin"] for _, v in views.values()} >= {"terrain/now", "terrain/legend"}
 
 
@@ -798,11 +882,7 @@ def test_stacked_plots_share_the_walks_time_range(crossings, which):
     bp = read_blueprint(path)
     plots = [v for v in _views(bp).values() if v.get("class") == "TimeSeries"]
     assert len(plots) == (2 if which == "crossing" else 3)
-    end = int(np.rint(run.time[-1] * 1e9))
-    for view in plots:
-        assert "TimeAxis" in view, view["name"]  # else the viewer fits each plot to its data
-        (rng,) = _first(view["TimeAxis"], "TimeAxis:view_range")
-        assert rng == {"start": 0, "end": end}, view["name"]
+    _assert_stacked_time_axes_line_up(bp, int(np.rint(run.time[-1] * 1e9)))
     _assert_legends_fit_in_pixels(read_rrd(path), bp)
 
 
@@ -822,15 +902,77 @@ def test_a_gap_in_the_belief_breaks_the_confidence_line(crossings):
     assert "belief: none (no prediction)" in log
 
 
-def test_the_event_log_and_text_panels_get_room_at_1366x768(crossings):
+def test_the_events_panel_shows_the_latest_first_and_text_panels_get_room(crossings):
     from thesislib.viz.recording import read_blueprint
 
     for path in crossings[3:]:
         bp = read_blueprint(path)
         heights = _view_heights(bp)
         views = _views(bp)
-        (log,) = [k for k, v in views.items() if v["class"] == "TextLog"]
-        assert heights[log] / 20 >= 10  # at least 10 log rows of 20 px
+        assert not [v for v in views.values() if v["class"] == "TextLog"]
+        (events,) = [k for k, v in views.items() if v["origin"] == "terrain/events"]
+        assert views[events]["class"] == "TextDocument" and heights[events] >= 10 * 20
         for k, v in views.items():
             if v["class"] == "TextDocument":
                 assert heights[k] >= 80, v["name"]
+        rec = read_rrd(path)
+        log = [x[0] for x in rec["/terrain/log"]["TextLog:text"]]
+        docs = [t[0] for t in rec["/terrain/events"]["TextDocument:text"]]
+        assert log[-1] in docs[-1].splitlines()[0]  # the newest event on the first line
+        assert all(len(d.splitlines()) <= 13 for d in docs)
+
+
+def _leaving_walk():
+    """A walk that leaves its 0.8 m wide course sideways (the wave gait drifts off at 11 s)."""
+    from thesislib.sim import REALISTIC_OPTIONS, CourseLayout, Patch, simulate_course
+
+    patches = (Patch("ice", 0, 1.2, -0.4, 0.4), Patch("rock", 1.2, 2.4, -0.4, 0.4),
+               Patch("mud", 2.4, 5.5, -0.4, 0.4))  # fmt: skip
+    layout = CourseLayout(patches, start=(0.45, 0.0), heading=0.0, duration=16.0)
+    return simulate_course(layout, 1, REALISTIC_OPTIONS, gait="wave")
+
+
+def test_a_walk_that_leaves_the_course_stops_at_the_edge_and_says_so(tmp_path):
+    from thesislib.viz.recording import read_blueprint, record_crossing
+
+    run = _leaving_walk()
+    off = np.flatnonzero(run.truth < 0)
+    assert len(off) and off[0] < len(run.truth) - 10  # it does leave, well before the end
+    rng = np.random.default_rng(1)
+    probs = rng.dirichlet(np.ones(14), size=len(run.truth))
+    path = record_crossing(run, None, tmp_path / "leaves.rrd", probs=probs, probs_label="belief")
+    rec, bp = read_rrd(path), read_blueprint(path)
+    ticks = np.rint(run.time * 1e9).astype(np.int64)
+    edge = ticks[off[0]]
+    for entity, df in rec.items():  # nothing at or after the first tick off the course
+        if "sim_time" in df.columns and df["sim_time"].notna().any():
+            assert df["sim_time"].max() < edge, entity
+    truth = _terrain_per_tick(rec, "true", run)
+    np.testing.assert_array_equal(truth[: off[0]], run.truth[: off[0]])
+    log = [x[0] for x in rec["/terrain/log"]["TextLog:text"]]
+    assert "left the course" in log[-1] and f"t = {run.time[off[0]]:.1f} s" in log[-1]
+    assert not [x for x in log if "boundary" in x and ("wood" in x or "off the course" in x)]
+    course = str(logged(rec["/terrain/legend"], "TextDocument:text", row=0))
+    assert "left the course" in course
+    now = [t[0] for t in rec["/terrain/now"]["TextDocument:text"]]
+    assert len(now) == off[0] and not [x for x in now if "true:** wood" in x]
+    _assert_stacked_time_axes_line_up(bp, int(ticks[off[0] - 1]))
+
+
+def test_off_the_course_is_never_a_terrain():
+    from thesislib.terrains import TERRAIN_NAMES
+    from thesislib.viz.recording.crossing_views import OFF_COURSE, event_lines, terrain_name
+
+    assert terrain_name(-1) == OFF_COURSE != TERRAIN_NAMES[-1]
+    truth = np.array([3, 3, -1])
+    events = event_lines(truth, np.array([-1, -1, -1]), np.full(3, np.nan), np.zeros(3, int),
+                         ("tripod",), "predicted", None)  # fmt: skip
+    assert [e[1] for e in events] == [f"boundary: {TERRAIN_NAMES[3]} -> off the course"]
+
+
+def test_gait_views_line_up_their_time_axes(gait_ice):
+    from thesislib.viz.recording import read_blueprint
+
+    bp = read_blueprint(gait_ice)
+    _assert_stacked_time_axes_line_up(bp)
+    _assert_legends_fit_in_pixels(read_rrd(gait_ice), bp)

@@ -2,10 +2,12 @@
 
 The patches (static meshes, each in its terrain's colour, named by terrain), the robot (solid
 shapes, a camera following the trunk) after every physics step, and on the same ``sim_time``
-timeline the true terrain under the trunk (a grey band), the predicted terrain (orange dots) and
-the prediction's confidence, both terrains by name per tick (a text panel and a label above the
-robot), plus a text log line at every boundary and every change of the prediction. Stacked
-plots share one time range; a gap without a prediction breaks the confidence line.
+timeline the true terrain under the trunk (a band) and the predicted terrain (dots), one named
+series per terrain in its patch's colour, the prediction's confidence, both terrains by name per
+tick (a text panel and a label above the robot), and the events (every boundary, change of the
+prediction and gait switch) latest first. Stacked plots share one time range; a gap without a
+prediction breaks the confidence line. The recording stops at the edge when the robot leaves
+the course, and says so (:mod:`~thesislib.viz.recording.crossing_views`).
 """
 
 from __future__ import annotations
@@ -14,6 +16,15 @@ from pathlib import Path
 
 import numpy as np
 
+from .crossing_views import (
+    event_lines,
+    gait_rows,
+    latest_events,
+    terrain_name,
+    terrain_overrides,
+    terrain_rows,
+    walk_end,
+)
 from .gait import (
     _body_entities,
     _body_poses,
@@ -33,54 +44,47 @@ from .rrd import (
     send_series,
     send_series_with_gaps,
     series_view,
+    stack_shares,
     time_axis,
     view_height_px,
 )
 
-__all__ = ["record_crossing", "TRUE_RGBA8", "PREDICTED_RGB8"]
+__all__ = ["record_crossing", "PREDICTED_RGB8"]
 
-TRUE_RGBA8 = np.array([40, 40, 40, 150], dtype=np.uint8)
-"""The true terrain's colour: a thick, half-transparent dark grey band."""
-TRUE_WIDTH = 9.0  # UI points: the predicted dots (6 points across) sit inside it when right
 PREDICTED_RGB8 = np.array([255, 127, 14], dtype=np.uint8)
 """The prediction's colour (dots, confidence line, 3D label): bright orange."""
 LABEL_HEIGHT = 0.25  # m above the trunk's centre
+_TAB_BAR_PX = 24
 
 
-def _course_text(run, classifier) -> str:
-    """The course panel (markdown): the terrain index legend first, compact, then the course."""
-    from ...terrains import TERRAIN_NAMES
-
-    index = " · ".join(f"**{k}** {t}" for k, t in enumerate(TERRAIN_NAMES))
+def _course_text(run, classifier, stop: str | None) -> str:
+    """The course panel (markdown): the patches by name, the gaits, the classifier, and why the
+    recording stops early."""
     about = (
         f"classifier: {classifier.network.live_structure()} ({classifier.n_synapses} "
         f"synapses), window {classifier.window} ticks, channels {classifier.channel_set}"
         if classifier is not None
         else "predictions: given (one classifier per gait)"
     )
-    gaits = " · ".join(f"**{k}** {g}" for k, g in enumerate(run.gaits))
-    return (
-        f"terrain index: {index}\n\n"
+    text = (
         f"patches: {' → '.join(run.layout.terrains)} (course seed {run.seed})\n\n"
-        f"gait index: {gaits}\n\n{about}"
+        f"gaits: {' · '.join(run.gaits)}\n\n{about}"
     )
+    return text + (f"\n\n**{stop}**" if stop else "")
 
 
-def _now_lines(run, pred, conf, gait_index, probs_label: str) -> list[str]:
+def _now_lines(truth, pred, conf, gait_index, gaits, probs_label: str) -> list[str]:
     """Per tick (markdown): the true terrain, the prediction with its confidence, the gait."""
-    from ...terrains import TERRAIN_NAMES
-
     out = []
-    for k, (t, p) in enumerate(zip(run.truth, pred, strict=True)):
-        true = TERRAIN_NAMES[t] if t >= 0 else "none"
+    for k, (t, p) in enumerate(zip(truth, pred, strict=True)):
         if p >= 0:
             right = "right" if p == t else "wrong"
-            guess = f"{TERRAIN_NAMES[p]} ({conf[k]:.2f}, {right})"
+            guess = f"{terrain_name(p)} ({conf[k]:.2f}, {right})"
         else:
             guess = "none yet" if not (pred[:k] >= 0).any() else "none (gap)"
-        line = f"**true:** {true}  \n**{probs_label}:** {guess}"
-        if len(run.gaits) > 1:
-            line += f"  \n**gait:** {run.gaits[gait_index[k]]}"
+        line = f"**true:** {terrain_name(t)}  \n**{probs_label}:** {guess}"
+        if len(gaits) > 1:
+            line += f"  \n**gait:** {gaits[gait_index[k]]}"
         out.append(line)
     return out
 
@@ -115,20 +119,27 @@ def record_crossing(
         What ``probs`` are, in the plot names (``"predicted"``, or e.g. ``"belief"``).
     power : dict of str -> ndarray (n_ticks,), optional
         Power drawn per tick (W) by name (e.g. the servos' copper loss, mechanical power, idle
-        power and their total), logged as ``power/<name>`` in one plot.
+        power and their total), plotted in kW as ``power/<name>`` in one plot.
     title : str, optional
         The 3D view's title; default ``"walk across patches: online classifier"``, or with
         ``probs_label`` other than ``"predicted"`` ``"gait switching mission: <label> and gait"``.
 
+    The recording shows the walk up to its end, or up to the edge: when the robot's trunk
+    leaves the course (truth -1) or the simulation breaks down (``run.sound_ticks``), it stops
+    at the last tick before, says so in the event panel, the text log and the course panel,
+    and shows nothing after (no tick off the course is drawn as a terrain).
+
     Logged: ``world/patches/<i>_<terrain>`` (static meshes, labelled), ``world/robot/...``
     (bodies per physics step), ``world/label`` (per tick, above the trunk: the terrain under it
-    and the prediction), ``terrain/true`` and ``terrain/predicted`` (terrain index, 10 Hz,
-    names in ``terrain/legend``; drawn as a grey band and orange dots), ``terrain/now`` (per
-    tick: true and predicted terrain by name), ``terrain/confidence`` (0-1; an empty row at
-    the start of every gap without a prediction, so the line breaks there), ``terrain/log``
-    (text per event: boundaries, changes of the prediction, gait switches), when the walk
-    switched gaits, ``gait/index`` (index into ``run.gaits``, named in the legend), and
-    ``power/<name>``. All stacked plots show the same time range (0 to the walk's end).
+    and the prediction), ``terrain/true/<terrain>`` and ``terrain/predicted/<terrain>`` (the
+    terrain index, 10 Hz, one series per terrain named by it: a band in the terrain's colour
+    where the robot is on it, dots where it is predicted), ``terrain/now`` (per tick: true and
+    predicted terrain by name), ``terrain/confidence`` (0-1; an empty row at the start of every
+    gap without a prediction, so the line breaks there), ``terrain/log`` (text per event:
+    boundaries, changes of the prediction, gait switches, the early stop),
+    ``terrain/events`` (the latest events, newest first), when the walk switched gaits
+    ``gait/<gait>`` (index into ``run.gaits``, one series per gait walked), and
+    ``power/<name>`` (kW). All stacked plots show the same time range (0 to the last tick shown).
 
     Returns
     -------
@@ -136,8 +147,8 @@ def record_crossing(
     """
     import mujoco
     import rerun as rr
-    import rerun.blueprint as rrb
 
+    from ...sim.model import CONTROL_INTERVAL
     from ...terrains import TERRAIN_NAMES
 
     path = check_rrd_path(path)
@@ -150,12 +161,19 @@ def record_crossing(
     for k, v in power.items():
         if v.shape != (len(run.truth),):
             raise ValueError(f"power[{k!r}] must have shape ({len(run.truth)},), got {v.shape}")
-    ok = np.isfinite(probs).all(axis=1)
-    pred = np.where(ok, np.nan_to_num(probs).argmax(axis=1), -1)
-    conf = np.where(ok, np.nan_to_num(probs).max(axis=1), np.nan)
+    n, stop = walk_end(run)
+    if n == 0:
+        raise ValueError(f"nothing to record: {stop}")
+    truth = np.asarray(run.truth[:n])
+    ok = np.isfinite(probs[:n]).all(axis=1)
+    pred = np.where(ok, np.nan_to_num(probs[:n]).argmax(axis=1), -1)
+    conf = np.where(ok, np.nan_to_num(probs[:n]).max(axis=1), np.nan)
+    gi = run.gait_index[:n] if run.gait_index is not None else np.zeros(n, int)
+    power = {k: v[:n] / 1e3 for k, v in power.items()}  # W -> kW: short tick labels
     model = run.model
     layout = run.layout
     md = "text/markdown"
+    t_ticks = np.rint(run.time[:n] * 1e9).astype(np.int64)
     with recording("thesislib_crossing", path, recording_id or f"crossing-{run.seed}") as rec:
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for i, patch in enumerate(layout.patches):
@@ -172,131 +190,53 @@ def record_crossing(
                 rr.Points3D([centre], labels=[patch.terrain], radii=0.005),
                 static=True,
             )
-        gi = run.gait_index if run.gait_index is not None else np.zeros(len(run.truth), int)
         switched = len(run.gaits) > 1
-        rec.log("terrain/legend", rr.TextDocument(_course_text(run, classifier), media_type=md),
-                static=True)  # fmt: skip
+        rec.log("terrain/legend", rr.TextDocument(_course_text(run, classifier, stop),
+                                                  media_type=md), static=True)  # fmt: skip
         body_entity = _body_entities(model)
         geoms = _log_geoms(rec, model, body_entity)
-        xpos, xquat = _body_poses(model, run.qpos)
+        n_steps = min(len(run.qpos), n * CONTROL_INTERVAL)
+        xpos, xquat = _body_poses(model, run.qpos[:n_steps])
         trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
-        fwd = _quat_rotate(xquat[0, trunk], [1.0, 0.0, 0.0])
-        fwd = np.array([fwd[0], fwd[1], 0.0]) / max(float(np.hypot(fwd[0], fwd[1])), 1e-9)
-        left = np.array([-fwd[1], fwd[0], 0.0])
         if title is None:
             title = (
                 "walk across patches: online classifier"
                 if probs_label == "predicted"
                 else f"gait switching mission: {probs_label} and gait"
             )
-        view = follow_view_3d(
-            geoms[trunk][0],
-            origin="world",
-            name=title,
-            target=xpos[0, trunk],
-            view_from=-1.0 * fwd + 0.6 * left + np.array([0.0, 0.0, 0.7]),
-        )
-        truth_v = run.truth.astype(float)
-        pred_v = pred.astype(float)
-        pred_v[pred < 0] = np.nan
-        t_ticks = np.rint(run.time * 1e9).astype(np.int64)
-        axis_x = time_axis(int(t_ticks[-1]))  # every stacked plot: t = 0 to the walk's end
-        shares = [3, 2, *([2] * (int(switched) + int(bool(power))))]
-        height = [view_height_px((k, sum(shares))) for k in shares]
-        terrain_view = series_view(
-            "terrain",
-            f"terrain: true vs {probs_label}",
-            "index, names in the course panel",
-            values=[truth_v, np.nan_to_num(pred_v, nan=0.0)],
-            contents=["+ /terrain/true", "+ /terrain/predicted"],
-            height_px=height[0],
-            axis_x=axis_x,
-            overrides={
-                "/terrain/true": rr.SeriesLines(
-                    names="true (band)", colors=[TRUE_RGBA8], widths=TRUE_WIDTH
-                ).visualizer(),
-                "/terrain/predicted": rr.SeriesPoints(
-                    names=f"{probs_label} (dots)",
-                    colors=[PREDICTED_RGB8],
-                    markers="circle",
-                    marker_sizes=3.0,
-                ).visualizer(),
-            },
-        )
-        conf_name = "confidence" if probs_label == "predicted" else f"{probs_label} of the winner"
-        conf_view = series_view(
-            "terrain/confidence",
-            conf_name,
-            "winning share, 0-1",
-            values=[np.nan_to_num(conf, nan=0.0)],
-            height_px=height[1],
-            axis_x=axis_x,
-            overrides={
-                "/terrain/confidence": rr.SeriesLines(
-                    names=conf_name, colors=[PREDICTED_RGB8]
-                ).visualizer()
-            },
-        )
-        plots = [terrain_view, conf_view]
-        if switched:
-            plots.append(
-                series_view(
-                    "gait",
-                    "gait",
-                    "index into the course's gaits",
-                    values=[gi.astype(float)],
-                    height_px=height[2],
-                    axis_x=axis_x,
-                    overrides=palette_overrides(["/gait/index"], ["gait index"], offset=2),
-                )
-            )
-        if power:
-            plots.append(
-                series_view(
-                    "power",
-                    "power drawn by the servos",
-                    "W",
-                    values=list(power.values()),
-                    contents=[f"+ /power/{k}" for k in power],
-                    height_px=height[-1],
-                    axis_x=axis_x,
-                    overrides=palette_overrides([f"/power/{k}" for k in power], list(power)),
-                )
-            )
+        rows = terrain_rows(truth, pred)
+        grows = gait_rows(gi, run.gaits) if switched else []
         rec.send_blueprint(
-            blueprint(
-                rrb.Horizontal(
-                    rrb.Vertical(
-                        view,
-                        rrb.Horizontal(
-                            rrb.TextLogView(origin="terrain/log", name="events"),
-                            rrb.Vertical(
-                                rrb.TextDocumentView(origin="terrain/now", name="now"),
-                                rrb.TextDocumentView(origin="terrain/legend", name="course"),
-                                row_shares=[1, 2],
-                            ),
-                            column_shares=[3, 2],
-                        ),
-                        row_shares=[3, 2],
-                    ),
-                    rrb.Vertical(*plots, row_shares=shares),
-                    column_shares=[3, 2],
-                ),
-                timeline="sim_time",
-            )
+            _blueprint(
+                run,
+                geoms[trunk][0],
+                xpos[0, trunk],
+                xquat[0, trunk],
+                title,
+                rows,
+                grows,
+                (truth, pred),
+                power,
+                probs_label,
+                int(t_ticks[-1]),
+            )  # fmt: skip
         )
-        t_ns = np.rint(np.arange(1, len(run.qpos) + 1) * float(model.opt.timestep) * 1e9)
-        t_ns = t_ns.astype(np.int64)
-        _send_bodies(rec, body_entity, t_ns, xpos, xquat)
-        send_series(rec, "terrain/true", sim_time, t_ticks, truth_v)
-        has = np.isfinite(pred_v)
-        send_series(rec, "terrain/predicted", sim_time, t_ticks[has], pred_v[has])
+        t_ns = np.rint(np.arange(1, n_steps + 1) * float(model.opt.timestep) * 1e9)
+        _send_bodies(rec, body_entity, t_ns.astype(np.int64), xpos, xquat)
+        for k, name, on, said in rows:
+            if on.any():
+                send_series_with_gaps(rec, f"terrain/true/{name}", sim_time, t_ticks,
+                                      np.where(on, float(k), np.nan))  # fmt: skip
+            if said.any():  # each dot at its terrain's index (the other terrains' too)
+                send_series(rec, f"terrain/predicted/{name}", sim_time, t_ticks[said],
+                            pred[said].astype(float))  # fmt: skip
         send_series_with_gaps(rec, "terrain/confidence", sim_time, t_ticks, conf)
-        if switched:
-            send_series(rec, "gait/index", sim_time, t_ticks, gi.astype(float))
+        for k, name, on in grows:
+            send_series_with_gaps(rec, f"gait/{name}", sim_time, t_ticks,
+                                  np.where(on, float(k), np.nan))  # fmt: skip
         for k, v in power.items():
             send_series(rec, f"power/{k}", sim_time, t_ticks, v)
-        now = _now_lines(run, pred, conf, gi, probs_label)
+        now = _now_lines(truth, pred, conf, gi, run.gaits, probs_label)
         rec.send_columns(
             "terrain/now",
             indexes=[sim_time(t_ticks)],
@@ -310,31 +250,127 @@ def record_crossing(
             indexes=[sim_time(t_ticks)],
             columns=rr.Points3D.columns(
                 positions=above,
-                labels=[n.replace("**", "").replace("  \n", " | ") for n in now],
-                radii=np.full(len(t_ticks), 0.004),
-                colors=np.tile(PREDICTED_RGB8, (len(t_ticks), 1)),
-                show_labels=np.ones(len(t_ticks), dtype=bool),
+                labels=[x.replace("**", "").replace("  \n", " | ") for x in now],
+                radii=np.full(n, 0.004),
+                colors=np.tile(PREDICTED_RGB8, (n, 1)),
+                show_labels=np.ones(n, dtype=bool),
             ),
         )
-        for k in range(len(run.truth)):
-            events = []
-            if k and run.truth[k] != run.truth[k - 1] and run.truth[k] >= 0:
-                events.append(
-                    (f"boundary: {TERRAIN_NAMES[run.truth[k - 1]]} -> "
-                     f"{TERRAIN_NAMES[run.truth[k]]}", "WARN")
-                )  # fmt: skip
-            if pred[k] >= 0 and (k == 0 or pred[k] != pred[k - 1]):
-                right = "right" if pred[k] == run.truth[k] else "wrong"
-                events.append(
-                    (f"{probs_label}: {TERRAIN_NAMES[pred[k]]} ({conf[k]:.2f}, {right})", "INFO")
-                )
-            elif pred[k] < 0 and k and pred[k - 1] >= 0:
-                events.append((f"{probs_label}: none (no prediction)", "INFO"))
-            if k and gi[k] != gi[k - 1]:
-                events.append(
-                    (f"gait switch: {run.gaits[gi[k - 1]]} -> {run.gaits[gi[k]]}", "WARN")
-                )
-            for text, level in events:
-                rec.set_time("sim_time", duration=np.timedelta64(int(t_ticks[k]), "ns"))
-                rec.log("terrain/log", rr.TextLog(text, level=level))
+        events = event_lines(truth, pred, conf, gi, run.gaits, probs_label, stop)
+        for k, text, level in events:
+            rec.set_time("sim_time", duration=np.timedelta64(int(t_ticks[k]), "ns"))
+            rec.log("terrain/log", rr.TextLog(text, level=level))
+        ticks, docs = latest_events(events, run.time[:n])
+        if ticks:
+            rec.send_columns(
+                "terrain/events",
+                indexes=[sim_time(t_ticks[ticks])],
+                columns=rr.TextDocument.columns(text=docs, media_type=[md] * len(docs)),
+            )
     return path
+
+
+def _blueprint(run, track, start, quat, title, rows, grows, ticks, power, label, t_end):
+    """The layout: the 3D view following the trunk over the latest events, the now and course
+    panels; beside it the stacked plots on one time range (terrain, confidence, gait, power)."""
+    import rerun.blueprint as rrb
+
+    fwd = _quat_rotate(quat, [1.0, 0.0, 0.0])
+    fwd = np.array([fwd[0], fwd[1], 0.0]) / max(float(np.hypot(fwd[0], fwd[1])), 1e-9)
+    left = np.array([-fwd[1], fwd[0], 0.0])
+    view = follow_view_3d(
+        track,
+        origin="world",
+        name=title,
+        target=start,
+        view_from=-1.0 * fwd + 0.6 * left + np.array([0.0, 0.0, 0.7]),
+    )
+    truth, pred = ticks
+    axis_x = time_axis(t_end)  # every stacked plot: t = 0 to the last tick shown
+    drawn = {k: v for k, v in power.items() if np.ptp(v) > 0}  # a constant (idle) is named
+    steady = {k: float(v[0]) for k, v in power.items() if k not in drawn}
+    conf_name = "confidence" if label == "predicted" else f"{label} of the winner"
+    entries = [len(rows), *([len(grows)] if grows else []), *([len(drawn)] if power else [])]
+    shares = stack_shares([*entries, 0], [True] * len(entries) + [False], min_plot_px=60.0)
+    tabbed = bool(power)  # the switching view: power and the winner's share share a tab
+    if tabbed:
+        shares = [*shares[:-2], max(shares[-2], shares[-1]) + _TAB_BAR_PX]
+    height = [view_height_px((k, sum(shares))) for k in shares]
+    shown = [int(k) for k in truth if k >= 0] + [int(k) for k in pred if k >= 0]
+    idx = [float(min(shown)), float(max(shown))] if shown else [0.0, 0.0]
+    plots = [
+        series_view(
+            "terrain",
+            f"terrain: band true, dots {label}",
+            "terrain index",
+            values=[np.array([idx[0] - 0.6, idx[1] + 0.6])],
+            n_entries=len(rows),
+            height_px=height[0],
+            axis_x=axis_x,
+            contents=["+ /terrain/true/**", "+ /terrain/predicted/**"],
+            overrides=terrain_overrides(rows, "predicted"),
+        )
+    ]
+    if grows:
+        plots.append(
+            series_view(
+                "gait",
+                "gait walked",
+                "gait index",
+                values=[np.array([grows[0][0] - 0.6, grows[-1][0] + 0.6])],
+                n_entries=len(grows),
+                height_px=height[1],
+                axis_x=axis_x,
+                overrides=palette_overrides(
+                    [f"/gait/{g}" for _, g, _ in grows], [g for _, g, _ in grows], offset=2
+                ),  # fmt: skip
+            )
+        )
+    last = height[-1] - (_TAB_BAR_PX if tabbed else 0)
+    conf_view = series_view(
+        "terrain/confidence",
+        conf_name,
+        "winning share, 0-1",
+        values=[np.array([0.0, 1.0])],
+        height_px=last,
+        axis_x=axis_x,
+        legend=False,
+        overrides=palette_overrides(["/terrain/confidence"], [conf_name], offset=1),
+    )
+    if tabbed:
+        extra = "".join(f" + {k} {v * 1e3:.0f} W" for k, v in steady.items())
+        names = [f"{k}{extra}" if k == "total" else k for k in drawn]
+        power_view = series_view(
+            "power",
+            "servo power",
+            "kW",
+            values=[np.concatenate([[0.0], *drawn.values()])],
+            n_entries=len(drawn),
+            contents=[f"+ /power/{k}" for k in drawn],
+            height_px=last,
+            axis_x=axis_x,
+            overrides=palette_overrides([f"/power/{k}" for k in drawn], names),
+        )
+        plots.append(rrb.Tabs(power_view, conf_view))
+    else:
+        plots.append(conf_view)
+    return blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                view,
+                rrb.Horizontal(
+                    rrb.TextDocumentView(origin="terrain/events", name="events, latest first"),
+                    rrb.Vertical(
+                        rrb.TextDocumentView(origin="terrain/now", name="now"),
+                        rrb.TextDocumentView(origin="terrain/legend", name="course"),
+                        row_shares=[1, 2],
+                    ),
+                    column_shares=[3, 2],
+                ),
+                row_shares=[3, 2],
+            ),
+            rrb.Vertical(*plots, row_shares=shares),
+            column_shares=[3, 2],
+        ),
+        timeline="sim_time",
+    )

@@ -20,6 +20,7 @@ from .rrd import (
     recording,
     send_series,
     series_view,
+    time_axis,
     view_height_px,
 )
 
@@ -201,9 +202,10 @@ def _log_geoms(rec, model, body_entity) -> dict[int, list[str]]:
     return geoms
 
 
-def _gait_blueprint(terrain: str, track: str, start, heading, values, cpg):
+def _gait_blueprint(terrain: str, track: str, start, heading, values, cpg, t_end_ns: int):
     """The gait session's layout: the 3D view following the trunk, the run's text, and the
-    sensor plots (joint angles in tabs per joint type, foot contacts, CPG outputs)."""
+    sensor plots (joint angles in tabs per joint type, foot contacts, CPG outputs) on one time
+    range, so their time axes line up."""
     import rerun.blueprint as rrb
 
     from ...sim import SENSOR_NAMES
@@ -225,6 +227,7 @@ def _gait_blueprint(terrain: str, track: str, start, heading, values, cpg):
         names[group].append(name)
     shares = [3, 3, 2]
     height = [view_height_px((k, sum(shares))) for k in shares]
+    axis_x = time_axis(t_end_ns)
     angles = []
     for g in _SENSOR_GROUP.values():
         groups = overlapping_legs(cols[g])
@@ -242,6 +245,7 @@ def _gait_blueprint(terrain: str, track: str, start, heading, values, cpg):
                 ANGLE_UNIT,
                 values=[cols[g][grp[0]] for grp in groups],
                 height_px=height[0] - _TAB_BAR_PX,
+                axis_x=axis_x,
                 contents=["+ $origin/**", *(f"- /sensors/{g}/{n}" for n in hidden)],
                 overrides=palette_overrides([f"/sensors/{g}/{n}" for n in shown], labels),
             )
@@ -253,6 +257,7 @@ def _gait_blueprint(terrain: str, track: str, start, heading, values, cpg):
         CONTACT_UNIT,
         values=cols["foot_contact"],
         height_px=height[1],
+        axis_x=axis_x,
         overrides=palette_overrides(contact_entities, names["foot_contact"]),
     )
     cpg_view = series_view(
@@ -261,6 +266,7 @@ def _gait_blueprint(terrain: str, track: str, start, heading, values, cpg):
         CPG_UNIT,
         values=[cpg[:, 0], cpg[:, 1]],
         height_px=height[2],
+        axis_x=axis_x,
         overrides=palette_overrides(["/cpg/o1", "/cpg/o2"], ["o1", "o2"]),
     )
     return blueprint(
@@ -359,6 +365,7 @@ def record_gait(
                 _quat_rotate(xquat[0, trunk], [1.0, 0.0, 0.0]),  # the trunk's long axis: forward
                 values,
                 traj.cpg,
+                int(np.rint(traj.time[traj.sample_steps][-1] * 1e9)),
             )
         )
         t_ns = np.rint(traj.time * 1e9).astype(np.int64)

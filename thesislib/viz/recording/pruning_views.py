@@ -17,7 +17,6 @@ import numpy as np
 from .network_views import (
     ACCEPTED_RGB8,
     ACCURACY_UNIT,
-    COUNT_UNIT,
     GREY_RGB8,
     LOG_COUNT_UNIT,
     NETWORK_BOUNDS,
@@ -31,11 +30,16 @@ from .rrd import (
     fixed_view_2d,
     recording,
     send_series,
+    sequence_axis,
     series_view,
+    stack_shares,
     view_height_px,
 )
 
 __all__ = ["record_pruning"]
+
+LATEST_STEPS = 12
+"""The steps panel shows the latest this many steps, newest first."""
 
 
 def _status(history) -> list[str]:
@@ -114,7 +118,8 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
     (``pruning/accuracy/accepted_step``, ``pruning/accuracy/rejected_step``,
     ``pruning/synapses/rejected_step``); and one text log line per step saying whether it was
     accepted or rejected, with the candidate's and the kept network's structure
-    (``pruning/log``, ``rr.TextLog``).
+    (``pruning/log``, ``rr.TextLog``; shown as ``pruning/steps``, the latest steps newest
+    first, wrapped). Input neuron counts are plotted as log10 too.
 
     Returns
     -------
@@ -131,19 +136,23 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
     hist = history.reset_index(drop=True)
     status = _status(hist)
     with recording("thesislib_pruning", path, recording_id) as rec:
+        shown: list[str] = []
         for k, net in enumerate(steps):
             rec.set_time("pruning_step", sequence=k)
             log_network(rec, "network", net)
             rec.log("network/structure", rr.TextDocument(str(net.live_structure())))
             colour = {"accepted": ACCEPTED_RGB8, "rejected": REJECTED_RGB8}.get(status[k])
+            message = _step_message(k, status[k], hist.iloc[k], net)
             rec.log(
                 "pruning/log",
                 rr.TextLog(
-                    _step_message(k, status[k], hist.iloc[k], net),
-                    level="WARN" if status[k] == "rejected" else "INFO",
-                    color=colour,
+                    message, level="WARN" if status[k] == "rejected" else "INFO", color=colour
                 ),
             )
+            # the same lines, newest first, wrapped: a long line is never cut at the panel's edge
+            shown.insert(0, f"- {message}")
+            rec.log("pruning/steps", rr.TextDocument("\n".join(shown[:LATEST_STEPS]),
+                                                     media_type="text/markdown"))  # fmt: skip
         ps = lambda t: rr.TimeColumn("pruning_step", sequence=t)  # noqa: E731
         steps_idx = np.arange(len(hist))
         # Table 5.2's rows describe each step's candidate (accepted or not); the drawing is the
@@ -156,7 +165,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
         }
         # synapse counts span orders of magnitude (thousands to a few): plotted as log10
         send_series(rec, "pruning/synapses/accepted_net", ps, steps_idx, np.log10(accepted_net))
-        send_series(rec, "pruning/neurons/accepted_net", ps, steps_idx, accepted_inputs)
+        send_series(rec, "pruning/neurons/accepted_net", ps, steps_idx, np.log10(accepted_inputs))
         series = {
             "synapses/synapses_left": "synapses left",
             "neurons/input_neurons_left": "input neurons left",
@@ -172,7 +181,8 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
             values[entity] = vals
             ok = np.isfinite(vals)
             if ok.any():
-                plotted = np.log10(vals[ok]) if entity.startswith("synapses/") else vals[ok]
+                counts = entity.startswith(("synapses/", "neurons/"))
+                plotted = np.log10(vals[ok]) if counts else vals[ok]
                 send_series(rec, f"pruning/{entity}", ps, steps_idx[ok], plotted)
                 logged[col] = vals
         if "retrained" in hist.columns:
@@ -212,8 +222,9 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
                 names=name, colors=colour, markers=marker, marker_sizes=size
             ).visualizer()
 
-        shares = [2, 1, 2]
+        shares = stack_shares([3, 2, 5])
         height = [view_height_px((k, sum(shares))) for k in shares]
+        axis_x = sequence_axis(len(hist) - 1)
         rejected_marker = points("rejected step", REJECTED_RGB8, "cross", 7.0)
         syn_view = series_view(
             "pruning/synapses",
@@ -222,6 +233,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
             values=[np.log10(accepted_net)] + ([np.log10(left)] if left is not None else []),
             n_entries=3,
             height_px=height[0],
+            axis_x=axis_x,
             overrides={
                 "/pruning/synapses/accepted_net": lines(
                     "accepted network (drawn)", PALETTE_RGB8[0]
@@ -234,10 +246,11 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
         neuron_view = series_view(
             "pruning/neurons",
             "input neurons left",
-            COUNT_UNIT,
-            values=[accepted_inputs] + ([inputs] if inputs is not None else []),
+            LOG_COUNT_UNIT,
+            values=[np.log10(accepted_inputs)] + ([np.log10(inputs)] if inputs is not None else []),
             n_entries=2,
             height_px=height[1],
+            axis_x=axis_x,
             overrides={
                 "/pruning/neurons/accepted_net": lines("accepted network (drawn)", PALETTE_RGB8[0]),
                 "/pruning/neurons/input_neurons_left": points("candidate", GREY_RGB8),
@@ -251,6 +264,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
             values=acc_values or None,
             n_entries=5,
             height_px=height[2],
+            axis_x=axis_x,
             corner="RightBottom",
             # the candidates' validation accuracy is drawn as the accepted / rejected markers
             contents=["+ $origin/**", "- /pruning/accuracy/validation"],
@@ -277,7 +291,7 @@ def record_pruning(steps: Sequence, history, path: str | Path, recording_id: str
                         fixed_view_2d(
                             "network", "network accepted after the step", *NETWORK_BOUNDS
                         ),
-                        rrb.TextLogView(origin="pruning/log", name="steps: accepted or rejected"),
+                        rrb.TextDocumentView(origin="pruning/steps", name="steps, latest first"),
                         row_shares=[3, 2],
                     ),
                     rrb.Vertical(syn_view, neuron_view, acc_view, row_shares=shares),

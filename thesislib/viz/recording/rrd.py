@@ -55,6 +55,13 @@ __all__ = [
     "time_axis",
     "send_series_with_gaps",
     "view_height_px",
+    "large_screen_px",
+    "label_safe_range",
+    "sequence_axis",
+    "stack_shares",
+    "SCREEN_PX",
+    "LARGE_SCREEN_PX",
+    "PLOT_CHROME_PX",
 ]
 
 COLLAPSE_PANELS = True
@@ -82,9 +89,25 @@ colours come from a hash of the entity path and can coincide)."""
 
 SCREEN_PX = (1366, 768)
 """The smallest screen the layouts are sized for (width, height in pixels)."""
+LARGE_SCREEN_PX = (1920, 1080)
+"""The largest screen the layouts are checked on: there plots are tallest, so their y axes
+label the finest steps (:func:`label_safe_range`)."""
 _CHROME_PX = 110  # the viewer's top bar, the simplified time panel and the view's title
+PLOT_CHROME_PX = 44
+"""A time series view's own title bar (24 px) and time axis labels (20 px): its plot area is
+its height less this."""
 _LEGEND_LINE_PX = 18  # one legend entry's height
 _LEGEND_MARGIN_PX = 24  # the legend box's padding and its gap to the frame
+MAX_PX_PER_UNIT = 180.0
+"""At most this many pixels per y unit on the largest screen: the viewer labels a y step of
+0.1 from about 20 px apart, and a label of 3 characters or more ("0.5", "-0.3", "7000")
+widens the y axis' gutter, which shifts that plot's time axis against the plots stacked with
+it (rerun issue 11155). With whole-number labels of 1 or 2 characters (-9 .. 99) every gutter
+has the viewer's minimum width, and stacked time axes line up to the pixel."""
+LABEL_RANGE = (-9.5, 99.5)
+"""The values a stacked plot's y range may span: their labels have at most 2 characters."""
+TIME_PAD = 0.04
+"""A shared time range ends this share after the last time, so the last label is not cut."""
 
 
 def check_rrd_path(path: str | Path) -> Path:
@@ -300,14 +323,48 @@ def follow_view_3d(
     return rrb.Spatial3DView(origin=origin, name=name, eye_controls=eye)
 
 
-def view_height_px(*shares: tuple[float, float]) -> float:
-    """The height (pixels) of a view on a :data:`SCREEN_PX` screen, from its place in the
-    blueprint: ``shares`` are, from the outermost vertical container inwards, each container's
-    (row share of the view's branch, sum of the container's row shares)."""
-    h = float(SCREEN_PX[1] - _CHROME_PX)
+def view_height_px(*shares: tuple[float, float], screen=SCREEN_PX) -> float:
+    """The height (pixels) of a view on a ``screen`` (default :data:`SCREEN_PX`), from its
+    place in the blueprint: ``shares`` are, from the outermost vertical container inwards, each
+    container's (row share of the view's branch, sum of the container's row shares)."""
+    h = float(screen[1] - _CHROME_PX)
     for share, total in shares:
         h *= share / total
     return h
+
+
+def stack_shares(entries, legends=None, min_plot_px: float = 70.0) -> list[float]:
+    """Row shares of stacked plots sized for their legends: each plot's share is the height it
+    needs on :data:`SCREEN_PX` for a legend of ``entries[i]`` lines to take at most 60 % of its
+    plot area (or ``min_plot_px`` of plot area without a legend, ``legends[i]`` False)."""
+    legends = [True] * len(entries) if legends is None else list(legends)
+    need = []
+    for n, shown in zip(entries, legends, strict=True):
+        plot = (_LEGEND_LINE_PX * max(int(n), 1) + _LEGEND_MARGIN_PX) / 0.6 if shown else 0.0
+        need.append(PLOT_CHROME_PX + max(plot, min_plot_px))
+    return [round(float(x), 1) for x in need]
+
+
+def large_screen_px(height_px: float) -> float:
+    """A view's height on :data:`LARGE_SCREEN_PX` given its height on :data:`SCREEN_PX`."""
+    return height_px * (LARGE_SCREEN_PX[1] - _CHROME_PX) / (SCREEN_PX[1] - _CHROME_PX)
+
+
+def label_safe_range(lo: float, hi: float, height_px: float, corner: str = "RightTop"):
+    """``(lo, hi)`` widened so that the plot (a view ``height_px`` high on :data:`SCREEN_PX`)
+    has at most :data:`MAX_PX_PER_UNIT` pixels per unit on :data:`LARGE_SCREEN_PX`, on the side
+    of the legend's corner (top corners: upwards). A range beyond :data:`LABEL_RANGE` is kept
+    (its labels then widen the gutter): the recordings' plots choose units that stay inside it,
+    and the tests check that they do."""
+    plot = max(large_screen_px(height_px) - PLOT_CHROME_PX, 1.0)
+    need = plot / MAX_PX_PER_UNIT
+    if hi - lo < need:
+        pad = 0.04 * need  # the data's own side keeps a margin for markers at its edge
+        if corner.lower().endswith("top"):
+            lo, hi = lo - pad, lo - pad + need
+        else:
+            lo, hi = hi + pad - need, hi + pad
+    return lo, hi
 
 
 def legend_room(
@@ -318,9 +375,12 @@ def legend_room(
     The data fill the lower part of the axis (for a ``...Top`` corner; the upper part for a
     ``...Bottom`` one); the rest is empty, so a legend of ``n_entries`` lines does not cover
     the curves. Without ``height_px`` that is about 6 % of the axis per legend entry plus a
-    margin (at most half); with the plot's height in pixels (:func:`view_height_px`) it is the
-    legend's own height (18 px per entry and 24 px of margin, at most 70 %).
+    margin (at most half); with the view's height in pixels (:func:`view_height_px`) it is the
+    legend's own height (18 px per entry and 24 px of margin, at most 70 %) in the plot area
+    (the view less :data:`PLOT_CHROME_PX`).
     """
+    if height_px is not None:
+        height_px = max(float(height_px) - PLOT_CHROME_PX, 1.0)  # the plot area
     arrays = [values] if isinstance(values, np.ndarray) else list(values)
     v = np.concatenate([np.ravel(np.asarray(a, dtype=float)) for a in arrays] + [np.zeros(0)])
     v = v[np.isfinite(v)]
@@ -361,14 +421,29 @@ def palette_overrides(series, names=None, kind: str = "lines", offset: int = 0) 
 
 def time_axis(t_end_ns: int, t_start_ns: int = 0):
     """An ``rrb.TimeAxis`` showing ``sim_time`` from ``t_start_ns`` to ``t_end_ns`` (integer
-    nanoseconds): stacked plots given the same one share their time range, so their time
-    cursors line up (a series that starts late does not stretch its plot)."""
+    nanoseconds) plus :data:`TIME_PAD` of the span (so the last time's label is not cut at the
+    edge): stacked plots given the same one share their time range, so their time cursors line
+    up (a series that starts late does not stretch its plot)."""
+    import rerun.blueprint as rrb
+
+    end = int(t_end_ns) + int(round(TIME_PAD * (int(t_end_ns) - int(t_start_ns))))
+    boundary = rrb.TimeRangeBoundary.absolute
+    return rrb.TimeAxis(
+        view_range=rrb.TimeRange(start=boundary(nanos=int(t_start_ns)), end=boundary(nanos=end)),
+        zoom_lock=False,
+    )
+
+
+def sequence_axis(last: int, first: int = 0):
+    """An ``rrb.TimeAxis`` showing a sequence timeline (``epoch``, ``pruning_step``) from
+    ``first - 1`` to ``last + 1`` (markers at the first and last step are not cut at the edge):
+    the stacked plots of a training or pruning view share it."""
     import rerun.blueprint as rrb
 
     boundary = rrb.TimeRangeBoundary.absolute
     return rrb.TimeAxis(
         view_range=rrb.TimeRange(
-            start=boundary(nanos=int(t_start_ns)), end=boundary(nanos=int(t_end_ns))
+            start=boundary(seq=int(first) - 1), end=boundary(seq=int(last) + 1)
         ),
         zoom_lock=False,
     )
@@ -386,6 +461,7 @@ def series_view(
     contents=None,
     height_px: float | None = None,
     axis_x=None,
+    legend: bool = True,
 ):
     """A time series view of the series under ``origin``, titled ``"{name} ({unit})"``.
 
@@ -396,19 +472,24 @@ def series_view(
     for series names, markers and colours that stay out of the logged data; ``contents`` is
     the view's query (default ``"$origin/**"``; e.g. ``["+ $origin/**", "- /path/left/out"]``).
     ``height_px`` (the plot's height, :func:`view_height_px`) sizes the legend's room in pixels
-    (:func:`legend_room`); ``axis_x`` is the time axis (:func:`time_axis`: one shared range
-    for stacked plots).
+    (:func:`legend_room`) and keeps its tick labels short (:func:`label_safe_range`: the plots
+    stacked with it then line up); ``axis_x`` is the time axis (:func:`time_axis`: one shared
+    range for stacked plots). ``legend=False`` hides the legend (a single series that the title
+    names) and leaves no room for it.
     """
     import rerun.blueprint as rrb
 
     axis_y = None
     if values is not None:
         n = len(values) if n_entries is None else n_entries
-        axis_y = rrb.ScalarAxis(range=legend_room(values, n, corner, height_px))
+        lo, hi = legend_room(values, n if legend else 0, corner, height_px if legend else None)
+        if height_px is not None:
+            lo, hi = label_safe_range(lo, hi, height_px, corner)
+        axis_y = rrb.ScalarAxis(range=(lo, hi))
     return rrb.TimeSeriesView(
         origin=origin,
         name=f"{name} ({unit})",
-        plot_legend=rrb.PlotLegend(corner=corner, visible=True),
+        plot_legend=rrb.PlotLegend(corner=corner, visible=bool(legend)),
         axis_x=axis_x,
         axis_y=axis_y,
         overrides=overrides,

@@ -22,6 +22,7 @@ from .rrd import (
     palette_overrides,
     recording,
     send_series,
+    sequence_axis,
     series_view,
     view_height_px,
 )
@@ -134,6 +135,7 @@ def record_training(
                 values=acc,
                 corner="RightBottom",
                 height_px=view_height_px((1, 2)),
+                axis_x=sequence_axis(epochs),
                 overrides=palette_overrides(
                     [f"/metrics/accuracy/{k}_accuracy" for k in ("train", "val")], names
                 ),
@@ -145,6 +147,7 @@ def record_training(
                 values=err,
                 corner="RightTop",
                 height_px=view_height_px((1, 2)),
+                axis_x=sequence_axis(epochs),
                 overrides=palette_overrides(
                     [f"/metrics/error/{k}_error" for k in ("train", "val")], names
                 ),
