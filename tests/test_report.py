@@ -246,3 +246,26 @@ def test_warnings_in_outputs_are_found_unless_the_text_names_them():
         nbformat.v4.new_markdown_cell("The RuntimeWarning above: a terrain with no run.")
     )
     assert unexplained_warnings(nb) == []
+
+
+def test_mujoco_warnings_go_to_the_notebooks_log_and_its_page(env):
+    from thesislib.runner import main
+
+    nb = env / "nb" / "03_unstable.py"
+    nb.parent.mkdir()
+    nb.write_text(
+        "# %%\nimport mujoco\nimport thesislib.sim\n"
+        "m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><body><freejoint/>"
+        '<geom size="0.1"/></body></worldbody></mujoco>\')\n'
+        "d = mujoco.MjData(m)\nd.qvel[:] = 1e30\nmujoco.mj_step(m, d)\n"
+    )
+    assert main([str(nb)]) == 0
+    assert not (nb.parent / "MUJOCO_LOG.TXT").exists()  # nothing beside the notebooks
+    log = env / "build" / "notebooks" / "logs" / "03_unstable.mujoco.log"
+    from thesislib.mujoco_log import mujoco_log_lines
+
+    assert len(mujoco_log_lines(log)) == 1 and "unstable" in mujoco_log_lines(log)[0]
+    page = (env / "build" / "report" / "03_unstable.html").read_text()
+    assert "MuJoCo warned 1 time(s)" in page and "1 unstable simulation" in page
+    assert main([str(nb), "--force"]) == 0  # a rerun starts the job's log afresh
+    assert len(mujoco_log_lines(log)) == 1

@@ -7,6 +7,15 @@ copies ``build/notebooks/NN_name.ipynb`` (written by ``make figures``) open with
 The kernel is this environment's (``.venv``'s ``python3``, found first on ``JUPYTER_PATH``), so
 ``import thesislib`` works in every notebook. Progress bars render as widgets (ipywidgets).
 
+A notebook opens unmodified. JupyterLab marks a notebook changed as soon as its kernel
+reports a ``language_info`` or a kernel display name other than the notebook's: the percent
+scripts carry no ``language_info`` (jupytext leaves it out of the ``.py``), and the executed
+copies name the kernel as the runner does. So the server's contents manager
+(:class:`thesislib.lab_contents.LabContentsManager`, jupytext's with one addition) gives every notebook it reads the
+``language_info`` this environment's kernel reports (nothing of it is written back into a
+``.py``), and :func:`lab_environment` keeps the kernel's display name the one the notebooks
+carry (:data:`KERNEL_DISPLAY_NAME`).
+
 The port: ``--port`` (default 8888); when it is taken, the next free one is used and both are
 said. The server listens on 127.0.0.1 only, with Jupyter's token.
 
@@ -25,9 +34,19 @@ from pathlib import Path
 
 from .config import ROOT
 
-__all__ = ["port_free", "pick_port", "lab_environment", "lab_command", "main"]
+__all__ = [
+    "port_free",
+    "pick_port",
+    "lab_environment",
+    "lab_command",
+    "main",
+    "kernel_language_info",
+    "KERNEL_DISPLAY_NAME",
+]
 
-CONTENTS_MANAGER = "jupytext.TextFileContentsManager"
+CONTENTS_MANAGER = "thesislib.lab_contents.LabContentsManager"
+KERNEL_DISPLAY_NAME = "Python 3"
+"""The kernel's name as the notebooks' headers and the runner's executed copies carry it."""
 _DOCMANAGER = "@jupyterlab/docmanager-extension:plugin"
 _OVERRIDES = {_DOCMANAGER: {"defaultViewers": {"python": "Jupytext Notebook"}}}
 
@@ -60,6 +79,29 @@ def pick_port(port: int, tries: int = 50) -> int:
     raise OSError(f"ports {port}-{port + tries - 1} are all busy: free one or pass --port")
 
 
+def kernel_language_info() -> dict:
+    """The ``language_info`` this environment's ``python3`` kernel reports (ipykernel's)."""
+    from ipykernel.ipkernel import IPythonKernel
+
+    return json.loads(json.dumps(IPythonKernel.language_info))
+
+
+def _kernel_display_name(share: Path) -> None:
+    """This environment's python3 kernelspec named :data:`KERNEL_DISPLAY_NAME` (``make setup``
+    installs it so; an older environment's ``Python 3 (ipykernel)`` is renamed)."""
+    spec = share / "kernels" / "python3" / "kernel.json"
+    try:
+        doc = json.loads(spec.read_text())
+    except (OSError, ValueError):
+        return
+    if doc.get("display_name") != KERNEL_DISPLAY_NAME:
+        doc["display_name"] = KERNEL_DISPLAY_NAME
+        try:
+            spec.write_text(json.dumps(doc, indent=1) + "\n")
+        except OSError:
+            pass
+
+
 def lab_environment() -> dict[str, str]:
     """The environment of the server: this ``.venv``'s Jupyter data first (its python3 kernel,
     its JupyterLab settings), and JupyterLab's default viewer for ``.py`` set to jupytext's."""
@@ -73,6 +115,7 @@ def lab_environment() -> dict[str, str]:
         current = {}
     if current.get(_DOCMANAGER) != _OVERRIDES[_DOCMANAGER]:
         path.write_text(json.dumps({**current, **_OVERRIDES}, indent=2) + "\n")
+    _kernel_display_name(share)
     env = dict(os.environ)
     env["JUPYTER_PATH"] = os.pathsep.join(
         [str(share), *filter(None, env.get("JUPYTER_PATH", "").split(os.pathsep))]

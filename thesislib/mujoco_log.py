@@ -6,27 +6,57 @@ stdout. A notebook's kernel works in ``notebooks/``, so a run that went unstable
 ``notebooks/MUJOCO_LOG.TXT`` and a raw line in a cell's output that says neither which run it
 was nor that the run was dropped. The simulation detects those runs itself, drops them and
 counts them per reason (:data:`thesislib.sim.DROP_REASONS`, ``"unstable"``), and the notebook
-that simulates says so; MuJoCo's text goes to one file of the build folder instead
+that simulates says so; MuJoCo's text goes to a file of the build folder instead
 (:func:`route_mujoco_log`, called when :mod:`thesislib.sim` is imported, in every process that
-simulates: the runner's jobs, kernels and worker processes), and :func:`mujoco_log_lines`
-reads it back for the report.
+simulates: the runner's jobs, kernels and worker processes), one per runner job
+(:func:`mujoco_log_path`), and the report shows, per notebook, how many lines MuJoCo wrote
+(:func:`mujoco_log_lines`).
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-__all__ = ["MUJOCO_LOG", "route_mujoco_log", "mujoco_log_path", "mujoco_log_lines"]
+__all__ = [
+    "MUJOCO_LOG",
+    "route_mujoco_log",
+    "mujoco_log_path",
+    "mujoco_log_lines",
+    "job_mujoco_log",
+    "start_job_log",
+]
 
 MUJOCO_LOG = "mujoco.log"
 """The log's file name in the build folder (``$THESIS_BUILD_DIR``, else ``build/``)."""
 
 
 def mujoco_log_path() -> Path:
-    """``build/mujoco.log`` (in ``$THESIS_BUILD_DIR`` when set), absolute."""
+    """Where this process's MuJoCo log goes, absolute: under the runner, beside the job's
+    output log (``build/notebooks/logs/NN_name.mujoco.log``, :data:`thesislib.outputs.OUTPUT_LOG_ENV`:
+    the notebook's kernel and its worker processes share the file, and the report says which
+    notebook it was); else ``build/mujoco.log`` (in ``$THESIS_BUILD_DIR`` when set)."""
     from .config import build_dir
+    from .outputs import OUTPUT_LOG_ENV
 
+    job = os.environ.get(OUTPUT_LOG_ENV, "").strip()
+    if job:
+        return Path(job).with_suffix(".mujoco.log").resolve()
     return (build_dir() / MUJOCO_LOG).resolve()
+
+
+def job_mujoco_log(logs: str | Path, name: str) -> Path:
+    """The MuJoCo log of the runner's job ``name`` in its ``logs`` folder."""
+    return Path(logs) / f"{name}.mujoco.log"
+
+
+def start_job_log() -> None:
+    """Under the runner: empty this job's MuJoCo log before the job simulates anything (the
+    job process calls it first; its kernel and workers then append)."""
+    from .outputs import OUTPUT_LOG_ENV
+
+    if os.environ.get(OUTPUT_LOG_ENV, "").strip():
+        mujoco_log_path().unlink(missing_ok=True)
 
 
 def route_mujoco_log(path: str | Path | None = None) -> Path | None:

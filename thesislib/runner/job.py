@@ -77,6 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     nb.add_argument("--out", type=Path, default=None)
     nb.add_argument("--timeout", type=int, default=3600)
     args = parser.parse_args(argv)
+    from ..mujoco_log import start_job_log
+
+    start_job_log()  # this job's MuJoCo log starts empty (its kernel and workers append)
     if args.kind == "stage":
         run_stage(args.name)
         return 0

@@ -6,7 +6,8 @@
 - a banner when the run is not at full scale (on every page: its numbers are not the thesis's);
 - the run (scale, date, commit, cores, total wall and CPU time);
 - where the outputs are: ``figures/``, ``figures/thesis_vs_reproduction.md``, every recording
-  with the command that opens it, MuJoCo's log (``build/mujoco.log``) when it has lines;
+  with the command that opens it, and which notebooks MuJoCo warned in (each notebook's page
+  says how often and links its log);
 - the thesis-against-reproduction table that notebook 10 writes
   (``figures/thesis_vs_reproduction.csv``), each reason said once: a reason several numbers
   share is a numbered note under the table, referenced from each row;
@@ -28,6 +29,7 @@ import os
 from pathlib import Path
 
 from ..config import ROOT, build_dir, figures_dir
+from ..mujoco_log import job_mujoco_log, mujoco_log_lines
 from .executed import output_warnings
 from .readme_tables import notebook_table
 from .report_pages import (
@@ -227,6 +229,8 @@ def _notebooks_html(doc, entries, order, folder) -> str:
             if warn
             else ""
         )
+        mj = len(mujoco_log_lines(ent["mujoco"])) if ent.get("mujoco") else 0
+        left += f'<br><span class="thesis-warn">MuJoCo warned {mj} time(s)</span>' if mj else ""
         rows.append(
             f"<tr><td>{shown}</td><td>{_md_inline(what, folder) if what else ''}{left}</td>"
             f"<td>{html.escape(str(e.get('status', '')))}</td>"
@@ -244,6 +248,19 @@ def _notebooks_html(doc, entries, order, folder) -> str:
     return f"<table>{head}{''.join(rows)}</table>"
 
 
+def _mujoco_html(log: Path, folder: Path) -> str:
+    """What MuJoCo said while the notebook ran (its job's log), or nothing."""
+    lines = mujoco_log_lines(log)
+    if not lines:
+        return ""
+    unstable = sum("unstable" in x for x in lines)
+    return (f'<p class="thesis-warn"><strong>MuJoCo warned {len(lines)} time(s)</strong> '
+            f"({unstable} unstable simulation(s)) while this notebook ran, e.g. "
+            f"<code>{html.escape(lines[-1][:160])}</code>: such a run is no physics after that "
+            "point; the simulation drops it (a sweep run) or ends the walk there and counts it "
+            f"(a course, mission or long walk). Log: {link(log, folder)}</p>")  # fmt: skip
+
+
 def _files_html(entries, folder) -> str:
     parts = []
     for stem, e in entries.items():
@@ -255,8 +272,6 @@ def _files_html(entries, folder) -> str:
 
 
 def _where_html(entries, folder, figures) -> str:
-    from ..mujoco_log import mujoco_log_lines, mujoco_log_path
-
     items = [f"<li>every figure and table in <code>{html.escape(_shown(figures))}/</code>, "
              "each linked below under the notebook that wrote it</li>"]  # fmt: skip
     repro = figures / f"{REPRO_TABLE}.md"
@@ -266,12 +281,11 @@ def _where_html(entries, folder, figures) -> str:
     for f in dict.fromkeys(rrds):
         items.append(f"<li>recording {link(f, folder)}: <code>{html.escape(_open_command(f))}"
                      "</code></li>")  # fmt: skip
-    lines = mujoco_log_lines()
-    if lines:
-        items.append(f"<li>MuJoCo's log: {link(mujoco_log_path(), folder, 'build/mujoco.log')} "
-                     f"({len(lines)} lines, the last: <code>{html.escape(lines[-1][:160])}</code>"
-                     "); the runs that went unstable are dropped and counted by the notebooks "
-                     "that simulated them</li>")  # fmt: skip
+    warned = [(n, len(mujoco_log_lines(e["mujoco"]))) for n, e in entries.items()]
+    warned = [f"{html.escape(n)} {k}" for n, k in warned if k]
+    if warned:
+        items.append(f"<li>MuJoCo's warnings, by notebook (each in its page): "
+                     f"{', '.join(warned)}</li>")  # fmt: skip
     return f"<ul>{''.join(items)}</ul>"
 
 
@@ -309,7 +323,8 @@ def write_report(notebooks, out: Path | None = None) -> Path:
     for nb in notebooks:  # every executed copy read before anything is written
         stem = Path(nb).stem
         executed = executed_dir / f"{stem}.ipynb"
-        e = {"what": described.get(stem), "files": _outputs(stem, out)}
+        e = {"what": described.get(stem), "files": _outputs(stem, out),
+             "mujoco": job_mujoco_log(executed_dir / "logs", stem)}  # fmt: skip
         if executed.is_file():
             e.update(nb=read_executed(executed), executed=executed, page=folder / f"{stem}.html")
             e["warnings"] = unexplained_warnings(e["nb"])
@@ -319,6 +334,7 @@ def write_report(notebooks, out: Path | None = None) -> Path:
         if "nb" not in e:
             continue
         header = _header(stem, described, e["files"], e["warnings"], scale, folder)
+        header = header.replace("</div>", _mujoco_html(e["mujoco"], folder) + "</div>", 1)
         key = source_key(e["executed"], header)
         if not page_is_current(e["page"], key):
             write_page(e["nb"], e["executed"], e["page"], header, key)
