@@ -161,3 +161,27 @@ def _pid_alive(pid: int) -> bool:
     except ProcessLookupError:
         return False
     return True
+
+
+def test_a_notebook_opens_with_what_the_kernel_reports_so_it_is_not_marked_modified(tmp_path):
+    # JupyterLab marks a notebook changed when the kernel it starts reports another
+    # language_info or kernel display name than the notebook holds
+    import shutil
+
+    from thesislib.lab import KERNEL_DISPLAY_NAME, kernel_language_info
+    from thesislib.lab_contents import LabContentsManager
+
+    shutil.copy("notebooks/01_terrains.py", tmp_path / "a.py")
+    model = LabContentsManager(root_dir=str(tmp_path)).get("a.py")
+    meta = model["content"]["metadata"]
+    assert meta["language_info"] == kernel_language_info()
+    assert meta["kernelspec"]["display_name"] == KERNEL_DISPLAY_NAME
+    env = lab_environment()  # names this environment's kernel as the notebooks do
+    spec = Path(sys.prefix) / "share" / "jupyter" / "kernels" / "python3" / "kernel.json"
+    assert json.loads(spec.read_text())["display_name"] == KERNEL_DISPLAY_NAME
+    assert env["JUPYTER_PATH"].split(os.pathsep)[0].startswith(sys.prefix)
+    # nothing of it is written back into the script when it is saved
+    LabContentsManager(root_dir=str(tmp_path)).save(model, "a.py")
+    assert "language_info" not in (tmp_path / "a.py").read_text()
+    for path in sorted(Path("notebooks").glob("*.py")):  # every notebook names the kernel so
+        assert f"display_name: {KERNEL_DISPLAY_NAME}\n" in path.read_text(), path

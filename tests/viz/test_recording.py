@@ -565,6 +565,11 @@ def test_crossing_recording_holds_patches_robot_and_predictions(tmp_path):
                            probs_label="belief", power=power)  # fmt: skip
     rec = read_rrd(path)
     np.testing.assert_allclose(_scalar(rec["/power/total"]), power["total"] / 1e3, rtol=1e-6)
+    # the power plot's bound: what 18 datasheet servos draw at stall, and where the simulated
+    # servos go beyond what one could give
+    course = str(logged(rec["/terrain/legend"], "TextDocument:text", row=0))
+    assert "18 servos at stall draw 2.33 kW" in course and "26.75 N m" in course
+    np.testing.assert_allclose(_scalar(rec["/servo/beyond_envelope"]), run.beyond_envelope)
     names = [v["name"] for v in _views(read_blueprint(path)).values()]
     assert any("belief" in n for n in names) and any("power" in n and "(kW)" in n for n in names)
     with pytest.raises(ValueError, match=r"power\['total'\] must have shape"):
@@ -881,7 +886,7 @@ def test_stacked_plots_share_the_walks_time_range(crossings, which):
     path = crossings[3] if which == "crossing" else crossings[4]
     bp = read_blueprint(path)
     plots = [v for v in _views(bp).values() if v.get("class") == "TimeSeries"]
-    assert len(plots) == (2 if which == "crossing" else 3)
+    assert len(plots) == (2 if which == "crossing" else 4)  # the switching view: power tabs
     _assert_stacked_time_axes_line_up(bp, int(np.rint(run.time[-1] * 1e9)))
     _assert_legends_fit_in_pixels(read_rrd(path), bp)
 

@@ -57,9 +57,23 @@ LABEL_HEIGHT = 0.25  # m above the trunk's centre
 _TAB_BAR_PX = 24
 
 
-def _course_text(run, classifier, stop: str | None) -> str:
-    """The course panel (markdown): the patches by name, the gaits, the classifier, and why the
-    recording stops early."""
+def _power_note(run) -> str:
+    """Why the servo power can spike above what its datasheet servo could draw."""
+    from ...robot.servo import N_SERVOS, SERVO
+
+    bound = N_SERVOS * SERVO.voltage * SERVO.stall_current
+    limit = float(np.abs(run.model.actuator_forcerange).max())
+    return (
+        f"power: the {SERVO.name} model ({SERVO.stall_torque:g} N m at {SERVO.stall_current:g} A "
+        f"stall: {N_SERVOS} servos at stall draw {bound / 1e3:.2f} kW); the simulated servos "
+        f"push up to {limit:g} N m, so where they strain (a stumble, the course's edge) the "
+        f"model extrapolates beyond any {SERVO.name} (tab: beyond the servo's envelope)"
+    )
+
+
+def _course_text(run, classifier, stop: str | None, power: bool = False) -> str:
+    """The course panel (markdown): the patches by name, the gaits, the classifier, what the
+    power plot can show, and why the recording stops early."""
     about = (
         f"classifier: {classifier.network.live_structure()} ({classifier.n_synapses} "
         f"synapses), window {classifier.window} ticks, channels {classifier.channel_set}"
@@ -70,6 +84,8 @@ def _course_text(run, classifier, stop: str | None) -> str:
         f"patches: {' → '.join(run.layout.terrains)} (course seed {run.seed})\n\n"
         f"gaits: {' · '.join(run.gaits)}\n\n{about}"
     )
+    if power:
+        text += f"\n\n{_power_note(run)}"
     return text + (f"\n\n**{stop}**" if stop else "")
 
 
@@ -191,8 +207,12 @@ def record_crossing(
                 static=True,
             )
         switched = len(run.gaits) > 1
-        rec.log("terrain/legend", rr.TextDocument(_course_text(run, classifier, stop),
-                                                  media_type=md), static=True)  # fmt: skip
+        rec.log(
+            "terrain/legend",
+            rr.TextDocument(_course_text(run, classifier, stop, bool(power)), media_type=md),
+            static=True,
+        )
+
         body_entity = _body_entities(model)
         geoms = _log_geoms(rec, model, body_entity)
         n_steps = min(len(run.qpos), n * CONTROL_INTERVAL)
@@ -236,6 +256,8 @@ def record_crossing(
                                   np.where(on, float(k), np.nan))  # fmt: skip
         for k, v in power.items():
             send_series(rec, f"power/{k}", sim_time, t_ticks, v)
+        if power and run.beyond_envelope is not None:
+            send_series(rec, "servo/beyond_envelope", sim_time, t_ticks, run.beyond_envelope[:n])
         now = _now_lines(truth, pred, conf, gi, run.gaits, probs_label)
         rec.send_columns(
             "terrain/now",
@@ -351,7 +373,19 @@ def _blueprint(run, track, start, quat, title, rows, grows, ticks, power, label,
             axis_x=axis_x,
             overrides=palette_overrides([f"/power/{k}" for k in drawn], names),
         )
-        plots.append(rrb.Tabs(power_view, conf_view))
+        beyond = series_view(
+            "servo",
+            "beyond the servo's envelope",
+            "share of joint-steps, 0-1",
+            values=[np.array([0.0, 1.0])],
+            height_px=last,
+            axis_x=axis_x,
+            legend=False,
+            overrides=palette_overrides(["/servo/beyond_envelope"], ["beyond"], offset=3),
+        )
+        tabs = [power_view, beyond, conf_view] if run.beyond_envelope is not None else [
+            power_view, conf_view]  # fmt: skip
+        plots.append(rrb.Tabs(*tabs))
     else:
         plots.append(conf_view)
     return blueprint(
