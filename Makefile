@@ -46,10 +46,12 @@ lint: $(STAMP)
 test: lint
 	SCALE=quick $(PY) -m pytest -q -n auto --dist worksteal
 
-# JOBS: notebooks side by side (default: the cores); the report: build/report/index.html
+# JOBS: notebooks side by side (default: the cores); the report: build/report/index.html;
+# at full scale the README's generated results tables are then written from figures/
 figures: $(STAMP)
 	$(PY) -m thesislib.xor_mnist --download
 	SCALE=$(SCALE) $(PY) -m thesislib.runner $(NOTEBOOKS) $(if $(JOBS),--jobs $(JOBS))
+	$(if $(filter full,$(SCALE)),$(PY) -m thesislib.runner.readme)
 
 # JupyterLab on the notebooks (PORT, default 8888; a busy port: the next free one)
 lab: $(STAMP)

@@ -37,6 +37,11 @@ from .readme_tables import README, markdown_tables
 __all__ = ["Block", "BLOCKS", "ReadmeError", "render", "update", "check", "main"]
 
 
+NOTE_MIN_CHARS = 40
+"""A text several rows share becomes a numbered note from this length on (a short one, such as
+"within 5 %", is clearer in its row)."""
+
+
 class ReadmeError(ValueError):
     """A table, column or marker is missing, or a table cannot be read: the message names it."""
 
@@ -60,8 +65,9 @@ class Block:
     rows : callable, optional
         ``DataFrame -> DataFrame``: the rows shown (default: all).
     notes : str, optional
-        A column of long text (a reason) said once: a text several rows share becomes a
-        numbered note under the table, referenced from each row.
+        A column of long text (a reason) said once: a text of at least
+        :data:`NOTE_MIN_CHARS` characters that several rows share becomes a numbered note
+        under the table, referenced from each row.
     caption : str
         What the table shows (one line, under its heading).
     """
@@ -91,6 +97,68 @@ BLOCKS: tuple[Block, ...] = (
         ),  # fmt: skip
         notes="reason",
         caption="Every chapter-5 number of the thesis beside ours.",
+    ),
+    Block(
+        "table5.3_classification",
+        "table5.3_classification",
+        "07_terrain_classification",
+        (
+            ("dataset", "dataset"),
+            ("accuracy", "kitt_nn accuracy (mean ± std)"),
+            ("thesis accuracy", "thesis"),
+            ("observations", "observations"),
+        ),  # fmt: skip
+        caption="Table 5.3: kitt_nn [n, 20, 14] on every dataset of Table 4.5.",
+    ),
+    Block(
+        "table5.1_f1_mnist",
+        "table5.1_f1_mnist",
+        "04_network_verification",
+        (("net", "network"), ("avg", "mean F1"), ("avg std", "std")),
+        caption="Table 5.1: MNIST F1 on the test set.",
+    ),
+    Block(
+        "online_protocols",
+        "online_protocols",
+        "11_online_classification",
+        (
+            ("protocol", "protocol"),
+            ("features", "features"),
+            ("classifier", "classifier"),
+            ("mean", "window accuracy"),
+            ("std", "std"),
+        ),  # fmt: skip
+        caption="Beyond the thesis: the classifier under the realistic protocol.",
+    ),
+    Block(
+        "online_detection",
+        "online_detection",
+        "11_online_classification",
+        (
+            ("network", "network"),
+            ("courses", "courses"),
+            ("boundaries", "boundaries"),
+            ("per-tick accuracy", "per-tick accuracy"),
+            ("median detect (s)", "median detect (s)"),
+            ("p90 detect (s)", "p90 detect (s)"),
+            ("undetected", "undetected"),
+        ),  # fmt: skip
+        caption="Beyond the thesis: online classification on courses of terrain patches.",
+    ),
+    Block(
+        "gait_missions",
+        "gait_missions",
+        "12_gait_choice",
+        (
+            ("controller", "controller"),
+            ("cost", "kJ per delivered metre"),
+            ("cost_lo", "95 % low"),
+            ("cost_hi", "95 % high"),
+            ("missions", "missions"),
+            ("finished", "finished"),
+            ("falls", "falls"),
+        ),  # fmt: skip
+        caption="Beyond the thesis: missions, the gait chosen by terrain against fixed gaits.",
     ),
 )
 """The README's generated tables, in the order they appear."""
@@ -183,7 +251,7 @@ def render(block: Block, figures: Path, run: dict) -> str:
         texts = df[block.notes].fillna("").astype(str)
         counts = texts.value_counts()
         for t in dict.fromkeys(texts):
-            if t and counts[t] > 1:
+            if len(t) >= NOTE_MIN_CHARS and counts[t] > 1:
                 notes[t] = len(notes) + 1
     lines = [
         f"{block.caption} From `figures/{block.table}.csv` (notebook `{block.notebook}`; "
@@ -226,9 +294,10 @@ def _read(readme: Path) -> str:
         raise ReadmeError(f"cannot read the README {readme}: {err}") from None
 
 
-def update(text: str, figures: Path, run: dict, blocks=BLOCKS) -> str:
-    """``text`` (the README) with every block's content written anew."""
-    for block in blocks:
+def update(text: str, figures: Path, run: dict, blocks=None) -> str:
+    """``text`` (the README) with every block's content written anew (``blocks``: default
+    :data:`BLOCKS`)."""
+    for block in BLOCKS if blocks is None else blocks:
         i, j = _span(text, block)
         text = text[:i] + "\n" + render(block, figures, run) + "\n" + text[j:]
     return text
@@ -242,11 +311,11 @@ def _table_cells(md: str) -> dict[str, dict[str, str]]:
     return {r[0]: dict(zip(header[1:], r[1:], strict=False)) for r in rows if r}
 
 
-def check(text: str, figures: Path, run: dict, blocks=BLOCKS) -> list[str]:
+def check(text: str, figures: Path, run: dict, blocks=None) -> list[str]:
     """Every difference between the README's generated blocks and the tables, one line each
     (block, row, column, the README's value and the table's); empty when they agree."""
     diffs = []
-    for block in blocks:
+    for block in BLOCKS if blocks is None else blocks:
         i, j = _span(text, block)
         ours = _table_cells(text[i:j])
         theirs = _table_cells(render(block, figures, run))

@@ -31,6 +31,7 @@ from pathlib import Path
 from ..config import ROOT, build_dir, figures_dir
 from ..mujoco_log import job_mujoco_log, mujoco_log_lines
 from .executed import output_warnings
+from .readme import NOTE_MIN_CHARS
 from .readme_tables import notebook_table
 from .report_pages import (
     CSS,
@@ -180,7 +181,7 @@ def _repro_html(df, folder: Path, figures: Path) -> str:
         return f"<p>Not produced yet: notebook 10 writes <code>figures/{REPRO_TABLE}.md</code>.</p>"
     reasons = df["reason"].fillna("").astype(str)
     counts = reasons.value_counts()
-    shared = [r for r in dict.fromkeys(reasons) if r and counts[r] > 1]
+    shared = [r for r in dict.fromkeys(reasons) if len(r) >= NOTE_MIN_CHARS and counts[r] > 1]
     note = {r: k + 1 for k, r in enumerate(shared)}
     cols = list(df.columns)
     head = "".join(f"<th>{html.escape(str(c))}</th>" for c in cols)
