@@ -24,8 +24,13 @@ import pytest
 
 from thesislib.config import ROOT
 from thesislib.runner import main
+from thesislib.runner.report import unexplained_warnings
 
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))
+#: Notebooks whose outputs still show a warning their text does not explain, being rewritten
+#: (issues 32 and 33: 11's sklearn ConvergenceWarning, 12's "All-NaN slice"); empty this set
+#: when they land. Every other notebook must show none.
+WARNINGS_LEFT = {"11_online_classification", "12_gait_choice"}
 #: The notebooks run again one at a time (figures, tables and recordings; none needs another).
 AGAIN = ("01_terrains", "03_feature_vectors", "06_recordings")
 
@@ -90,6 +95,13 @@ def test_every_notebook_side_by_side_and_one_at_a_time_gives_the_same_bytes(
         executed = nbformat.read(side / "build" / "notebooks" / f"{nb.stem}.ipynb", 4)
         text = json.dumps([c.get("outputs", []) for c in executed.cells])
         assert "IProgress not found" not in text, nb.stem
+        # progress bars are their final text (no widget a reader's viewer must fetch), and no
+        # warning is left in an output that the notebook's text does not explain
+        assert "widget-view" not in text and "widgets" not in executed.metadata, nb.stem
+        if nb.stem not in WARNINGS_LEFT:
+            left = unexplained_warnings(executed)
+            assert not left, f"{nb.stem}: {[(w.cell, w.category, w.message) for w in left]}"
+        assert not (nb.parent / "MUJOCO_LOG.TXT").exists(), "MuJoCo's log beside the notebooks"
         assert set(_timed(nb)) <= set(outputs[nb.stem]), f"{nb.stem}: timed is not its output"
     names = [n for o in outputs.values() for n in o]
     assert len(names) == len(set(names)), "two notebooks claim one output"
