@@ -874,7 +874,7 @@ def test_crossing_and_switching_3d_views_have_their_own_titles(crossings):
     ]
     assert titles == [
         ["walk across patches: online classifier"],
-        ["gait switching mission: belief and gait"],
+        ["gait switching mission: belief and gait (no gait switch in this walk)"],
     ]
 
 

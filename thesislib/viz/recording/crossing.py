@@ -138,7 +138,9 @@ def record_crossing(
         power and their total), plotted in kW as ``power/<name>`` in one plot.
     title : str, optional
         The 3D view's title; default ``"walk across patches: online classifier"``, or with
-        ``probs_label`` other than ``"predicted"`` ``"gait switching mission: <label> and gait"``.
+        ``probs_label`` other than ``"predicted"`` ``"gait switching mission: <label> and gait"``
+        (with ``" (no gait switch in this walk)"`` when the gait never changed: a recording
+        says when what its title promises does not happen, and its event log says so too).
 
     The recording shows the walk up to its end, or up to the edge: when the robot's trunk
     leaves the course (truth -1) or the simulation breaks down (``run.sound_ticks``), it stops
@@ -218,11 +220,13 @@ def record_crossing(
         n_steps = min(len(run.qpos), n * CONTROL_INTERVAL)
         xpos, xquat = _body_poses(model, run.qpos[:n_steps])
         trunk = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+        n_switches = int(np.count_nonzero(np.diff(gi)))
         if title is None:
             title = (
                 "walk across patches: online classifier"
                 if probs_label == "predicted"
                 else f"gait switching mission: {probs_label} and gait"
+                + ("" if n_switches else " (no gait switch in this walk)")
             )
         rows = terrain_rows(truth, pred)
         grows = gait_rows(gi, run.gaits) if switched else []
@@ -279,6 +283,9 @@ def record_crossing(
             ),
         )
         events = event_lines(truth, pred, conf, gi, run.gaits, probs_label, stop)
+        if switched and not n_switches:  # a switching walk that never switched says so
+            events.append((n - 1, f"no gait switch in this walk: {run.gaits[gi[0]]} throughout",
+                           "WARN"))  # fmt: skip
         for k, text, level in events:
             rec.set_time("sim_time", duration=np.timedelta64(int(t_ticks[k]), "ns"))
             rec.log("terrain/log", rr.TextLog(text, level=level))
