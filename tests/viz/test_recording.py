@@ -981,3 +981,19 @@ def test_gait_views_line_up_their_time_axes(gait_ice):
     bp = read_blueprint(gait_ice)
     _assert_stacked_time_axes_line_up(bp)
     _assert_legends_fit_in_pixels(read_rrd(gait_ice), bp)
+
+
+def test_a_walk_stops_at_its_last_sound_tick_or_at_the_edge():
+    from types import SimpleNamespace
+
+    from thesislib.viz.recording.crossing_views import walk_end
+
+    t = np.arange(1, 11) * 0.1
+    run = SimpleNamespace(truth=np.array([2] * 10), time=t, sound_ticks=10)
+    assert walk_end(run) == (10, None)
+    run.sound_ticks = 6  # broke down after 6 ticks, still on the course
+    n, why = walk_end(run)
+    assert n == 6 and "broke down after t = 0.6 s" in why
+    run.truth = np.array([2, 2, 2, 2, -1, -1, 2, 2, 2, 2])  # left the course first
+    n, why = walk_end(run)
+    assert n == 4 and "left the course at t = 0.5 s" in why
