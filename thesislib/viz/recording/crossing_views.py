@@ -1,9 +1,9 @@
 """The crossing and switching views' plots and texts (:func:`~.crossing.record_crossing`).
 
 - :func:`terrain_rows`: the terrain plot as one named series per terrain (the true terrain a
-  translucent band, the prediction dots, both in the terrain's own colour, the colour of its
-  patch in the 3D view), so the legend names every row; a tick off the course is never drawn as
-  a terrain (the recording stops at the edge, :func:`walk_end`);
+  translucent band, the prediction dots, both in the terrain's own colour, distinct row by row),
+  so the legend names every row; a tick off the course is never drawn as a terrain (the
+  recording stops at the edge, :func:`walk_end`);
 - :func:`gait_rows`: the gait plot the same way, one named series per gait walked;
 - :func:`event_lines` and :func:`latest_events`: the events (boundaries, changes of the
   prediction, gait switches, the end) as log lines, and as a text panel that shows the latest
@@ -66,12 +66,6 @@ def walk_end(run) -> tuple[int, str | None]:
     return n, None
 
 
-def _colour(k: int) -> np.ndarray:
-    from .gait import _terrain_colour
-
-    return (np.asarray(_terrain_colour(terrain_name(k))) * 255).astype(np.uint8)
-
-
 MAX_TERRAIN_ROWS = 8
 """At most this many terrains get a legend line of their own (readable at 1366 x 768); the
 terrains that were only ever predicted, beyond those, share one series, :data:`OTHER_TERRAINS`."""
@@ -100,19 +94,22 @@ def terrain_rows(truth, pred) -> list[tuple[int, str, np.ndarray, np.ndarray]]:
 
 
 def terrain_overrides(rows, label: str) -> dict:
-    """Visualizers of the terrain plot: per terrain a band (true) and dots (``label``) in its
-    colour, sharing its name so the legend lists it once."""
+    """Visualizers of the terrain plot: per terrain a band (true) and dots (``label``) in one
+    colour of the tab10 palette (distinct hues row by row: the 3D patches' tab20 colours give two
+    terrains one hue), sharing its name so the legend lists it once."""
     import rerun as rr
 
+    from .blueprints import PALETTE_RGB8
+
     out = {}
-    for k, name, _, _ in rows:
+    for row, (k, name, _, _) in enumerate(rows):
         if k < 0:  # the terrains only ever predicted, beyond the legend's room: grey dots
             out[f"/terrain/{label}/{name}"] = rr.SeriesPoints(
                 names="other terrains (named in the now panel)", colors=[OTHER_RGB8], markers="cross",
                 marker_sizes=DOT_SIZE,
             ).visualizer()  # fmt: skip
             continue
-        rgb = _colour(k)
+        rgb = PALETTE_RGB8[row % len(PALETTE_RGB8)].astype(float)  # distinct hues, row by row
         band = np.array([*rgb, BAND_ALPHA], dtype=np.uint8)
         out[f"/terrain/true/{name}"] = rr.SeriesLines(
             names=name, colors=[band], widths=BAND_WIDTH
