@@ -367,8 +367,8 @@ def _blueprint(run, track, start, quat, title, rows, grows, ticks, power, label,
         overrides=palette_overrides(["/terrain/confidence"], [conf_name], offset=1),
     )
     if tabbed:
-        extra = "".join(f" + {k} {v * 1e3:.0f} W" for k, v in steady.items())
-        names = [f"{k}{extra}" if k == "total" else k for k in drawn]
+        extra = ", ".join(f"{k} {v * 1e3:.0f} W" for k, v in steady.items())
+        names = [f"{k} (with {extra})" if k == "total" and extra else k for k in drawn]
         power_view = series_view(
             "power",
             "servo power",
