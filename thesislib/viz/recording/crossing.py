@@ -150,14 +150,16 @@ def record_crossing(
     Logged: ``world/patches/<i>_<terrain>`` (static meshes, labelled), ``world/robot/...``
     (bodies per physics step), ``world/label`` (per tick, above the trunk: the terrain under it
     and the prediction), ``terrain/true/<terrain>`` and ``terrain/predicted/<terrain>`` (the
-    terrain index, 10 Hz, one series per terrain named by it: a band in the terrain's colour
-    where the robot is on it, dots where it is predicted), ``terrain/now`` (per tick: true and
+    terrain index, 10 Hz, one series per terrain named by it, each in a colour of its own: a
+    band where the robot is on it, dots where it is predicted), ``terrain/now`` (per tick: true and
     predicted terrain by name), ``terrain/confidence`` (0-1; an empty row at the start of every
     gap without a prediction, so the line breaks there), ``terrain/log`` (text per event:
     boundaries, changes of the prediction, gait switches, the early stop),
     ``terrain/events`` (the latest events, newest first), when the walk switched gaits
     ``gait/<gait>`` (index into ``run.gaits``, one series per gait walked), and
-    ``power/<name>`` (kW). All stacked plots show the same time range (0 to the last tick shown).
+    ``power/<name>`` (kW) with ``servo/beyond_envelope`` (the share of joint-steps beyond the
+    datasheet servo's torque-speed line). All stacked plots show the same time range (0 to the
+    last tick shown).
 
     Returns
     -------
