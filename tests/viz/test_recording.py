@@ -605,9 +605,9 @@ def _colour(props: dict) -> np.ndarray:
 
 
 def _view_heights(bp) -> dict:
-    """Each view's height in pixels on a 1366 x 768 screen (658 px under the viewer's top bar,
-    time panel and view titles), from the blueprint's containers and their row shares; a tab
-    bar takes 24 px."""
+    """Each view's height in pixels on a 1366 x 768 screen (658 px under the viewer's top bar and
+    time panel), from the blueprint's containers and their row shares (a view's own title bar,
+    or in tabs the tab bar, and its time labels take 44 px of it)."""
     containers = {
         k.removeprefix("/"): df
         for k, df in bp.items()
@@ -629,7 +629,7 @@ def _view_heights(bp) -> dict:
             if kind == 3:
                 walk(child, h * shares[k] / shares.sum())
             else:
-                walk(child, h - 24 if kind == 1 else h)
+                walk(child, h)  # in tabs, the tab bar takes the place of the title bar
 
     walk(root, 658.0)
     return out
@@ -671,7 +671,7 @@ def _assert_legends_fit_in_pixels(rec, bp):
 
 def _assert_short_tick_labels(view, height_1366):
     """The y range keeps the viewer's tick labels at 1 or 2 characters at both screen sizes:
-    values within (-9.5, 99.5), and at most ``MAX_PX_PER_UNIT`` (180) px per unit on a 1920 x
+    values within (-9.5, 99.5), and at most ``MAX_PX_PER_UNIT`` (160) px per unit on a 1920 x
     1080 screen (the viewer labels 0.1 steps from about 20 px apart: "0.5", "-0.3" widen the y
     gutter and shift the time axis; measured in screenshots of rerun 0.41's web viewer)."""
     from thesislib.viz.recording.rrd import MAX_PX_PER_UNIT

@@ -68,11 +68,11 @@ LARGE_SCREEN_PX = (1920, 1080)
 label the finest steps (:func:`label_safe_range`)."""
 _CHROME_PX = 110  # the viewer's top bar, the simplified time panel and the view's title
 PLOT_CHROME_PX = 44
-"""A time series view's own title bar (24 px) and time axis labels (20 px): its plot area is
-its height less this."""
+"""A time series view's own title bar (24 px; in tabs, the tab bar in its place) and time axis
+labels (20 px): its plot area is its height less this."""
 _LEGEND_LINE_PX = 18  # one legend entry's height
 _LEGEND_MARGIN_PX = 24  # the legend box's padding and its gap to the frame
-MAX_PX_PER_UNIT = 180.0
+MAX_PX_PER_UNIT = 160.0
 """At most this many pixels per y unit on the largest screen: the viewer labels a y step of
 0.1 from about 20 px apart, and a label of 3 characters or more ("0.5", "-0.3", "7000")
 widens the y axis' gutter, which shifts that plot's time axis against the plots stacked with

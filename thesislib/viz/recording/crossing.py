@@ -54,7 +54,6 @@ __all__ = ["record_crossing", "PREDICTED_RGB8"]
 PREDICTED_RGB8 = np.array([255, 127, 14], dtype=np.uint8)
 """The prediction's colour (dots, confidence line, 3D label): bright orange."""
 LABEL_HEIGHT = 0.25  # m above the trunk's centre
-_TAB_BAR_PX = 24
 
 
 def _power_note(run) -> str:
@@ -325,7 +324,7 @@ def _blueprint(run, track, start, quat, title, rows, grows, ticks, power, label,
     shares = stack_shares([*entries, 0], [True] * len(entries) + [False], min_plot_px=60.0)
     tabbed = bool(power)  # the switching view: power and the winner's share share a tab
     if tabbed:
-        shares = [*shares[:-2], max(shares[-2], shares[-1]) + _TAB_BAR_PX]
+        shares = [*shares[:-2], max(shares[-2], shares[-1])]
     height = [view_height_px((k, sum(shares))) for k in shares]
     shown = [int(k) for k in truth if k >= 0] + [int(k) for k in pred if k >= 0]
     idx = [float(min(shown)), float(max(shown))] if shown else [0.0, 0.0]
@@ -357,7 +356,7 @@ def _blueprint(run, track, start, quat, title, rows, grows, ticks, power, label,
                 ),  # fmt: skip
             )
         )
-    last = height[-1] - (_TAB_BAR_PX if tabbed else 0)
+    last = height[-1]  # in tabs, the tab bar takes the place of the view's title bar
     conf_view = series_view(
         "terrain/confidence",
         conf_name,

@@ -40,7 +40,6 @@ CPG_UNIT = "tanh activation, -1..1"
 OVERLAP_TOL = 0.06
 """Joint-angle curves closer than this everywhere (lpzrobots units; about 3 px on the plot)
 are drawn as one curve whose legend entry names every leg on it (:func:`overlapping_legs`)."""
-_TAB_BAR_PX = 24
 
 
 def overlapping_legs(curves, tol: float = OVERLAP_TOL) -> list[list[int]]:
@@ -244,7 +243,7 @@ def _gait_blueprint(terrain: str, track: str, start, heading, values, cpg, t_end
                 _GROUP_TITLE[g],
                 ANGLE_UNIT,
                 values=[cols[g][grp[0]] for grp in groups],
-                height_px=height[0] - _TAB_BAR_PX,
+                height_px=height[0],  # the tab bar takes the place of the title bar
                 axis_x=axis_x,
                 contents=["+ $origin/**", *(f"- /sensors/{g}/{n}" for n in hidden)],
                 overrides=palette_overrides([f"/sensors/{g}/{n}" for n in shown], labels),
