@@ -85,7 +85,7 @@ def _course_text(run, classifier, stop: str | None, power: bool = False) -> str:
     )
     if power:
         text += f"\n\n{_power_note(run)}"
-    return text + (f"\n\n**{stop}**" if stop else "")
+    return (f"**{stop}**\n\n" if stop else "") + text  # first: seen without scrolling
 
 
 def _now_lines(truth, pred, conf, gait_index, gaits, probs_label: str) -> list[str]:
