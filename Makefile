@@ -35,7 +35,7 @@ $(STAMP): environment.lock pyproject.toml
 	$(PY) -m pip install --quiet --disable-pip-version-check "uv==$(UV_VERSION)"
 	$(UV) pip sync --quiet --python $(PY) --require-hashes environment.lock
 	$(UV) pip install --quiet --python $(PY) --no-deps -e .
-	$(PY) -m ipykernel install --sys-prefix --name python3 >/dev/null
+	$(PY) -m ipykernel install --sys-prefix --name python3 --display-name "Python 3" >/dev/null
 	touch $(STAMP)
 
 lint: $(STAMP)
@@ -46,10 +46,12 @@ lint: $(STAMP)
 test: lint
 	SCALE=quick $(PY) -m pytest -q -n auto --dist worksteal
 
-# JOBS: notebooks side by side (default: the cores); the report: build/report/index.html
+# JOBS: notebooks side by side (default: the cores); the report: build/report/index.html;
+# at full scale the README's generated results tables are then written from figures/
 figures: $(STAMP)
 	$(PY) -m thesislib.xor_mnist --download
 	SCALE=$(SCALE) $(PY) -m thesislib.runner $(NOTEBOOKS) $(if $(JOBS),--jobs $(JOBS))
+	$(if $(filter full,$(SCALE)),$(PY) -m thesislib.runner.readme)
 
 # JupyterLab on the notebooks (PORT, default 8888; a busy port: the next free one)
 lab: $(STAMP)

@@ -10,6 +10,7 @@ line ``python -m thesislib.sim``) and :mod:`~thesislib.sim.course` (grounds of t
 patches) with :mod:`~thesislib.sim.walk` (walks across them: :func:`~thesislib.sim.walk.simulate_course`). The public names of all of them are re-exported here.
 """
 
+from ..mujoco_log import route_mujoco_log
 from ..robot.sensors import SENSOR_NAMES, SENSOR_RANGES
 from .batch import BATCH, REALISTIC_OPTIONS, PreparedBatch, Runner, RunOptions, draw_runs
 from .course import CourseLayout, Patch, strip_course
@@ -37,6 +38,8 @@ from .sweep import (
     sweep_fingerprint,
 )
 from .walk import CourseRun, simulate_course
+
+route_mujoco_log()  # MuJoCo's warnings to build/mujoco.log, not MUJOCO_LOG.TXT in the cwd
 
 __all__ = [
     "SENSOR_NAMES",
