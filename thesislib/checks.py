@@ -1,17 +1,22 @@
-"""Checks of the parameters every stage shares: seeds, counts, numbers, indices, folders.
+"""Checks of the parameters every stage shares: seeds, counts, numbers, arrays, names, folders.
 
 One helper per kind of parameter, so a bad value gives the same clear error (naming the
 parameter, the value and what to pass) wherever it enters: :func:`check_seed`,
-:func:`check_count`, :func:`check_number`, :func:`check_vector`, :func:`check_index`,
-:func:`check_type` and :func:`env_count` raise ``ValueError`` / ``TypeError``. Bools are not
-numbers here (``seed=True`` is a mistake, not seed 1), and a float is never truncated to an int.
+:func:`check_count`, :func:`check_number`, :func:`check_vector`, :func:`check_array`,
+:func:`check_names`, :func:`check_index`, :func:`check_type` and :func:`env_count` raise
+``ValueError`` / ``TypeError``. Bools are not numbers here (``seed=True`` is a mistake, not
+seed 1, ``voltage=True`` not 1 V), any numpy number is one (``np.float32(18.5)``), a float is
+never truncated to an int, NaN and infinity are refused wherever a number is meant (an array's
+NaN too: it would pass every comparison silently), and a string is never read as a sequence of
+its letters (``terrains="ice"``).
 
 Folders: :func:`check_folder_path` (a path whose folder, or one above it, is a regular file
 raises ``NotADirectoryError`` naming it), :func:`check_existing_folder` (a folder to read:
 ``FileNotFoundError`` / ``NotADirectoryError``) and :func:`ensure_folder` (a folder to write
 into, made if missing: ``NotADirectoryError`` / ``PermissionError`` naming it), used by every
 writer of the project (:func:`thesislib.store.atomic_path`) and by the configured folders
-(:mod:`thesislib.config`).
+(:mod:`thesislib.config`); :func:`check_writable_folder` (a folder this process can write into,
+tried with a file before any work: ``PermissionError`` naming it).
 """
 
 from __future__ import annotations
@@ -29,12 +34,15 @@ __all__ = [
     "check_count",
     "check_number",
     "check_vector",
+    "check_array",
+    "check_names",
     "check_index",
     "check_type",
     "env_count",
     "check_folder_path",
     "check_existing_folder",
     "ensure_folder",
+    "check_writable_folder",
 ]
 
 
@@ -99,21 +107,29 @@ def check_number(
     hint: str = "",
     *,
     above: float | None = None,
+    below: float | None = None,
 ) -> float:
     """Return ``value`` as a finite float in ``[minimum, maximum]`` (either bound optional;
-    ``above``: strictly greater than it), else raise a ``ValueError`` naming ``name`` (strings,
-    bools, None and NaN are refused). ``hint`` is appended to the message (what the range
-    means, what to pass)."""
+    ``above`` / ``below``: strictly greater / less than it), else raise a ``ValueError`` naming
+    ``name`` (strings, bools, None and NaN are refused; any numpy number is taken). ``hint`` is
+    appended to the message (what the range means, what to pass)."""
     ok = isinstance(value, numbers.Real) and not isinstance(value, bool | np.bool_)
     v = float(value) if ok else math.nan
     if ok and math.isfinite(v):
         if (minimum is None or v >= minimum) and (maximum is None or v <= maximum):
-            if above is None or v > above:
+            if (above is None or v > above) and (below is None or v < below):
                 return v
-    lo = "-inf" if minimum is None else f"{minimum:g}"
-    hi = "inf" if maximum is None else f"{maximum:g}"
-    where = f"[{lo}, {hi}]" if above is None else f"({above:g}, {hi}]"
-    msg = f"{name} must be a finite number in {where}, got {value!r}"
+    lo = (
+        f"[{minimum:g}"
+        if minimum is not None
+        else (f"({above:g}" if above is not None else "(-inf")
+    )
+    hi = (
+        f"{maximum:g}]" if maximum is not None else (f"{below:g})" if below is not None else "inf)")
+    )
+    msg = f"{name} must be a finite number in {lo}, {hi}, got {value!r}"
+    if isinstance(value, bool | np.bool_):
+        msg += " (a bool is not a number)"
     raise ValueError(f"{msg}; {hint}" if hint else msg)
 
 
@@ -151,6 +167,90 @@ def check_vector(
             raise ValueError(msg)
         out.append(f)
     return tuple(out)
+
+
+def check_array(
+    value,
+    name: str,
+    *,
+    shape: tuple | None = None,
+    ndim: int | None = None,
+    finite: bool = True,
+    minimum: float | None = None,
+    hint: str = "",
+) -> np.ndarray:
+    """Return ``value`` as a float ndarray, else raise a ``ValueError`` naming ``name``: not
+    numbers (a string, None, a ragged list, bools), another ``shape`` (``None`` in it: any
+    length there) or ``ndim``, a NaN or infinity (``finite``: NaN passes every comparison, so a
+    NaN operating point would count as "inside"), a value below ``minimum``. An ndarray that is
+    already float64 is returned as it is (no copy)."""
+    what = f"{name} must be an array of {'finite ' if finite else ''}numbers"
+    if shape is not None:
+        dims = ", ".join("n" if d is None else str(d) for d in shape)
+        what += f" of shape ({dims}{',' if len(shape) == 1 else ''})"
+    elif ndim is not None:
+        what += f" with {ndim} dimension(s)"
+    if minimum is not None:
+        what += f", each >= {minimum:g}"
+
+    def bad(detail: str):
+        msg = f"{what}; got {detail}"
+        raise ValueError(f"{msg}; {hint}" if hint else msg)
+
+    if isinstance(value, str | bytes) or value is None:
+        bad(f"{type(value).__name__} {value!r:.80}")
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        a = value
+    else:
+        try:
+            raw = np.asarray(value)
+            if raw.dtype.kind in "bUSMmV":  # bools, strings, dates: not numbers
+                bad(f"{type(value).__name__} of dtype {raw.dtype} {value!r:.80}")
+            a = raw.astype(float, copy=False)
+        except (TypeError, ValueError, OverflowError) as err:
+            if str(err).startswith(what):
+                raise
+            bad(f"{type(value).__name__} {value!r:.80}")
+    if shape is not None and (
+        a.ndim != len(shape)
+        or any(d is not None and d != n for d, n in zip(shape, a.shape, strict=False))
+    ):
+        bad(f"shape {a.shape}")
+    if ndim is not None and a.ndim != ndim:
+        bad(f"shape {a.shape}")
+    if finite and not np.isfinite(a).all():
+        bad(f"{int((~np.isfinite(a)).sum())} NaN or infinite value(s), e.g. at index "
+            f"{tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])}")  # fmt: skip
+    if minimum is not None and a.size and not np.nanmin(a) >= minimum:
+        bad(f"a minimum of {float(np.nanmin(a))!r}")
+    return a
+
+
+def check_names(value, name: str, known=None, *, what: str = "names", minimum: int = 0) -> tuple:
+    """Return ``value`` (a sequence of strings) as a tuple, else raise naming ``name``: a single
+    string (``terrains="ice"`` is not the letters i, c, e: pass ``("ice",)``) or a scalar is a
+    ``TypeError``, an item that is no string or not in ``known``, or fewer than ``minimum``
+    items, a ``ValueError``."""
+    if isinstance(value, str | bytes):
+        raise TypeError(
+            f"{name} must be a sequence of {what}, got the string {value!r}: a string is not "
+            f"read as its letters; pass ({value!r},) for one"
+        )
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise TypeError(
+            f"{name} must be a sequence of {what}, got {type(value).__name__} {value!r:.80}"
+        ) from None
+    for item in items:
+        if not isinstance(item, str):
+            raise ValueError(f"{name} must hold {what} (strings), got {item!r} in {items!r:.80}")
+        if known is not None and item not in known:
+            raise ValueError(f"unknown {what[:-1] if what.endswith('s') else what} {item!r} in "
+                             f"{name}; known: {', '.join(known)}")  # fmt: skip
+    if len(items) < minimum:
+        raise ValueError(f"{name} must hold at least {minimum} {what}, got {items!r}")
+    return items
 
 
 def check_index(value, name: str, n: int, what: str = "") -> int:
@@ -265,4 +365,40 @@ def ensure_folder(path, what: str = "folder") -> Path:
                 str(path),
             ) from None
         raise
+    return path
+
+
+def check_writable_folder(path, what: str = "folder") -> Path:
+    """``path`` as a ``Path`` to a folder this process can write into, tried by creating (and
+    removing) a file in it, or in the nearest folder above it that exists when it is still to
+    be made: call it before work whose result will be written there, so that a read-only
+    folder fails at once and by name, not after the work. Nothing is left behind.
+
+    Raises
+    ------
+    NotADirectoryError
+        ``path`` or a folder above it is a regular file.
+    PermissionError
+        The folder (or the one it would be made in) cannot be written; the message names it.
+    """
+    import tempfile
+
+    path = check_folder_path(path, what)
+    probe_in = path
+    while not probe_in.is_dir() and probe_in != probe_in.parent:
+        probe_in = probe_in.parent
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".probe-", dir=probe_in)
+    except OSError as err:
+        if err.errno not in (errno.EACCES, errno.EPERM, errno.EROFS):
+            raise
+        where = "" if probe_in == path else f" (it would be made in {probe_in})"
+        raise PermissionError(
+            err.errno,
+            f"cannot write {what} {path}{where}: {err.strerror}; give a folder this process "
+            "may write to",
+            str(path),
+        ) from None
+    os.close(fd)
+    os.unlink(probe)
     return path

@@ -17,6 +17,16 @@ after :data:`WORKER_TIMEOUT` seconds); with ``workers=N`` it starts a
 :class:`~dask.distributed.LocalCluster` of ``N`` single-threaded worker processes. The dashboard
 address is printed when Dask is used; a tqdm bar counts the tasks done.
 
+The local workers are spawned without the main module (:func:`thesislib.processes.worker_context`):
+a script needs no ``if __name__ == "__main__":`` guard for the library's own stages, and
+standard input, ``python -c``, a REPL and a notebook work alike; only a task function defined in
+the main script makes them import it (and then a call from the script's unguarded top level is
+a :class:`~thesislib.processes.MainGuardError`, as is a local Dask cluster started there). Each
+worker exits within :data:`~thesislib.processes.WATCH_INTERVAL` seconds of its parent's death
+(SIGKILL included), an interrupted map (Ctrl-C) stops its workers at once instead of waiting
+for their tasks, and a worker that dies mid-task is a :class:`WorkerDied` naming the task (the
+next map starts a fresh pool).
+
 Tasks are plain picklable top-level functions called with plain arguments; they return their
 results and the caller (the client) writes them, atomically, so a task that is lost with its
 worker is simply run again by Dask (a worker that dies is replaced and its tasks rescheduled, up
@@ -36,12 +46,23 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from .checks import check_count, check_number
+from .processes import (
+    MainGuardError,
+    check_main_task,
+    check_not_bootstrapping,
+    defined_in_main,
+    unguarded_main_call,
+    watch_parent,
+    worker_context,
+)
 
 __all__ = [
     "CONNECT_TIMEOUT",
     "WORKER_TIMEOUT",
     "SchedulerUnreachable",
     "NoWorkers",
+    "WorkerDied",
+    "MainGuardError",
     "check_executor",
     "Executor",
     "InProcessExecutor",
@@ -132,9 +153,17 @@ class InProcessExecutor(Executor):
                 bar.close()
 
 
-def _worker_init() -> None:
-    """A local worker: one core, one BLAS thread, one rollout thread, no core pool."""
+class WorkerDied(RuntimeError):
+    """A local worker process died while it ran a task (killed, out of memory, a native crash)."""
+
+
+def _worker_init(parent: int | None = None) -> None:
+    """A local worker: one core, one BLAS thread, one rollout thread, no core pool; it exits as
+    soon as ``parent`` (the process that started the pool) is gone."""
     from .cores import CORES_ENV, POOL_ENV
+
+    if parent is not None:
+        watch_parent(parent, lambda: os._exit(1))
 
     os.environ[CORES_ENV] = "1"
     os.environ.pop(POOL_ENV, None)
@@ -153,31 +182,45 @@ POLL = 1.0
 """Seconds between looks for a core another job gave back, while a map has tasks waiting."""
 
 
-def _shared_pool(size: int):
-    """The process's pool of ``size`` spawned workers (kept for later maps: their caches stay)."""
+def _shared_pool(size: int, import_main: bool = False):
+    """The process's pool of ``size`` spawned workers (kept for later maps: their caches stay);
+    its workers import the main module only with ``import_main`` (a task defined there)."""
     from concurrent.futures import ProcessPoolExecutor
-    from multiprocessing import get_context
 
-    pool = _POOL.get("pool")
-    if pool is None or _POOL["size"] < size:
+    pool, have = _POOL.get(import_main, (None, 0))
+    if pool is None or have < size:
         if pool is not None:
             pool.shutdown(wait=True)
-        pool = ProcessPoolExecutor(size, mp_context=get_context("spawn"), initializer=_worker_init)
+        pool = ProcessPoolExecutor(
+            size, mp_context=worker_context(import_main), initializer=_worker_init,
+            initargs=(os.getpid(),),
+        )  # fmt: skip
         if not _POOL.get("atexit"):  # stopped before the interpreter tears its modules down
             import atexit
 
             atexit.register(shutdown_local_pool)
             _POOL["atexit"] = True
-        _POOL.update(pool=pool, size=size)
+        _POOL[import_main] = (pool, size)
     return pool
+
+
+def _stop_pool(import_main: bool) -> None:
+    """Kill the pool's workers now (their tasks are abandoned) and forget it."""
+    pool, _ = _POOL.pop(import_main, (None, 0))
+    if pool is None:
+        return
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            proc.kill()
+    pool.shutdown(wait=False, cancel_futures=True)
 
 
 def shutdown_local_pool() -> None:
     """Stop this process's local workers (they are started again when next needed)."""
-    pool = _POOL.pop("pool", None)
-    _POOL.pop("size", None)  # (the atexit flag stays: registered once)
-    if pool is not None:
-        pool.shutdown(wait=True)
+    for import_main in (False, True):
+        pool, _ = _POOL.pop(import_main, (None, 0))
+        if pool is not None:
+            pool.shutdown(wait=True)
 
 
 class LocalExecutor(Executor):
@@ -196,13 +239,17 @@ class LocalExecutor(Executor):
 
     def as_completed(self, fn, *iterables, desc="tasks", progress=True):
         from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
 
         from .cores import lease
 
         tasks = list(zip(*iterables, strict=True))
         if not tasks:
             return
-        pool = _shared_pool(self.max_workers)
+        import_main = defined_in_main(fn)
+        if import_main:
+            check_main_task(fn)
+        pool = _shared_pool(self.max_workers, import_main)
         bar = _bar(len(tasks), desc, progress)
         pending: dict = {}
         nxt = 0
@@ -220,11 +267,23 @@ class LocalExecutor(Executor):
                     )  # fmt: skip
                     for fut in sorted(done, key=pending.get):
                         i = pending.pop(fut)
-                        res = fut.result()  # a task's error is raised here
+                        try:
+                            res = fut.result()  # a task's error is raised here
+                        except BrokenProcessPool as err:
+                            _stop_pool(import_main)
+                            name = getattr(getattr(fn, "func", fn), "__qualname__", repr(fn))
+                            raise WorkerDied(
+                                f"a worker process died while running {name}{tasks[i]!r:.200} "
+                                "(killed, out of memory, or a crash in native code); the next "
+                                "map starts fresh workers"
+                            ) from err
                         held.shrink(len(tasks) - nxt + len(pending))
                         if bar is not None:
                             bar.update(1)
                         yield i, res
+            except (KeyboardInterrupt, SystemExit):
+                _stop_pool(import_main)  # interrupted: stop the tasks now, do not wait for them
+                raise
             finally:
                 for fut in pending:
                     fut.cancel()
@@ -368,8 +427,16 @@ def get_executor(
         ``workers`` is not a positive integer, ``timeout`` not a positive number, ``scheduler``
         not an address, or ``$THESIS_CORES`` is not a positive integer.
     """
+    check_not_bootstrapping("thesislib's executor (get_executor)")
     workers, scheduler, timeout = _resolve(workers, scheduler, timeout)
     worker_timeout = check_number(worker_timeout, "worker_timeout", above=0.0)
+    if scheduler is None and workers is not None and (call := unguarded_main_call()):
+        raise MainGuardError(
+            f"a local Dask cluster (workers={workers}) is started from the top level of "
+            f'{call[0]} (line {call[1]}) outside `if __name__ == "__main__":`; Dask\'s worker '
+            "processes import that script and would start it again: put its main code under "
+            "the guard (the default local pool needs none)"
+        )
     if scheduler is None and workers is None:
         from .cores import cores
 

@@ -36,7 +36,9 @@ from typing import Any, BinaryIO, TypeVar
 
 import numpy as np
 
+from . import run_token
 from .checks import ensure_folder
+from .processes import check_not_bootstrapping
 
 __all__ = [
     "StoreError",
@@ -124,10 +126,15 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     The temporary name is ``.tmp-<pid>-<random>-<name>`` in ``path``'s folder, so two writers
     never share one and a killed writer's file is removed by the next write into the folder.
 
+    Under a run of the runner the rename happens only while the job's run still owns its
+    outputs (:mod:`thesislib.run_token`).
+
     Raises
     ------
     IsADirectoryError
         If ``path`` is an existing folder (checked before anything is written).
+    thesislib.run_token.RunSuperseded
+        A newer run of the same notebook or stage owns the outputs (``path`` is left as it is).
     NotADirectoryError
         If ``path``'s folder, or one above it, is a regular file.
     PermissionError
@@ -150,7 +157,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
             raise
         if not tmp.exists():
             raise FileNotFoundError(f"nothing was written for {path} (temporary {tmp.name})")
-        os.replace(tmp, path)
+        run_token.replace(tmp, path)  # only while this job's run owns its outputs
     finally:
         if tmp.exists():
             tmp.unlink()
@@ -169,11 +176,14 @@ def file_lock(path: str | Path) -> Iterator[None]:
     ------
     NotADirectoryError
         ``.locks`` (or a folder above it) is a regular file.
+    thesislib.processes.MainGuardError
+        Called while a spawned worker process re-imports an unguarded main script.
     PermissionError
         The lock cannot be created: the folder is read-only (reading needs no lock; writing
         there does). The message names the folder.
     """
     path = Path(path)
+    check_not_bootstrapping(f"computing {path.name}")  # (its parent may hold this very lock)
     lock_dir = ensure_folder(path.parent / ".locks", "the store's lock folder")
     lock = lock_dir / f"{path.name}.lock"
     try:
@@ -288,11 +298,43 @@ def _seal(doc: dict) -> str:
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
 
+def _json_meta(meta: Any, path: Path, where: str = "meta") -> Any:
+    """``meta`` as JSON data (numpy scalars and numeric arrays become numbers and lists), else a
+    ``TypeError`` naming the entry, the item and its type: a set (no order to store), an object
+    array, anything else JSON has no form for."""
+    if isinstance(meta, Mapping):
+        out = {}
+        for k, v in meta.items():
+            if not isinstance(k, str | int | float | bool | None):
+                raise TypeError(
+                    f"cannot store {path.name}: its metadata {where} has the key {k!r} "
+                    f"({type(k).__name__}); JSON keys are strings (or numbers, bools, None)"
+                )
+            out[k if isinstance(k, str) else json.dumps(k)] = _json_meta(v, path, f"{where}[{k!r}]")
+        return out
+    if isinstance(meta, list | tuple):
+        return [_json_meta(v, path, f"{where}[{i}]") for i, v in enumerate(meta)]
+    if isinstance(meta, np.ndarray) and meta.dtype.kind in "biuf":
+        return meta.tolist()
+    if isinstance(meta, np.generic) and meta.dtype.kind in "biufU":
+        return meta.item()
+    if meta is None or isinstance(meta, bool | int | float | str):
+        return meta
+    kind = f"an array of dtype {meta.dtype}" if isinstance(meta, np.ndarray) else None
+    raise TypeError(
+        f"cannot store {path.name}: its metadata {where} is {kind or type(meta).__name__} "
+        f"{meta!r:.60}; metadata must be JSON: dicts, lists, strings, numbers, bools, None "
+        "(a set has no order: pass a sorted list; arrays belong in the entry's arrays)"
+    )
+
+
 def save_entry(path: str | Path, entry: Entry, *, stage: str, key: str, version: int) -> Path:
     """Write ``entry`` as ``path`` (npz) + ``path.with_suffix('.json')``, atomically each.
 
     The json holds the stage, key, version, the arrays' content hash and the metadata, sealed
     by a hash over all of it; the npz is written first, so a json always describes a whole npz.
+    Metadata that JSON cannot hold (a set, an object array) is a ``TypeError`` naming the item,
+    before anything is written.
     """
     path = Path(path)
     buf = io.BytesIO()
@@ -306,7 +348,7 @@ def save_entry(path: str | Path, entry: Entry, *, stage: str, key: str, version:
         "arrays": {k: [str(a.dtype), list(a.shape)] for k, a in sorted(entry.arrays.items())},
         "arrays_sha256": arrays_hash(entry.arrays),
         "npz_sha256": hashlib.sha256(data).hexdigest(),
-        "meta": json.loads(json.dumps(entry.meta, allow_nan=True)),
+        "meta": _json_meta(entry.meta, path),
     }
     doc["seal"] = _seal(doc)
     atomic_write(path, lambda fh: fh.write(data))
