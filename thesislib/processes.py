@@ -38,6 +38,7 @@ from multiprocessing import context as _mp_context
 from pathlib import Path
 
 __all__ = [
+    "RUNNER_PID_ENV",
     "WATCH_INTERVAL",
     "MainGuardError",
     "watch_parent",
@@ -50,6 +51,9 @@ __all__ = [
     "defined_in_main",
     "check_main_task",
 ]
+
+RUNNER_PID_ENV = "THESIS_RUNNER_PID"
+"""The runner's pid, set for its jobs: a job exits when its parent is no longer that process."""
 
 WATCH_INTERVAL = 0.2
 """Seconds between two looks at the parent: how late a child notices that it is orphaned."""

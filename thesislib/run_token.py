@@ -30,6 +30,8 @@ from pathlib import Path
 __all__ = [
     "TOKEN_FILE_ENV",
     "TOKEN_ENV",
+    "RUN_DIR_ENV",
+    "RUN_ID_ENV",
     "RunSuperseded",
     "new_token",
     "claim_run",
@@ -40,7 +42,13 @@ __all__ = [
 ]
 
 TOKEN_FILE_ENV = "THESIS_RUN_TOKEN_FILE"
+"""A job's token file (set by the job for itself, its kernel and their workers)."""
 TOKEN_ENV = "THESIS_RUN_TOKEN"
+"""The token a job's writes must find in its token file."""
+RUN_DIR_ENV = "THESIS_RUN_DIR"
+"""The runner's folder of token files (``<out>/.runs``), one per notebook or stage."""
+RUN_ID_ENV = "THESIS_RUN_ID"
+"""The runner's run id, which each of its jobs claims its token file with."""
 
 _OWNER: contextvars.ContextVar[tuple[Path, str] | None] = contextvars.ContextVar(
     "thesislib_run_owner", default=None
@@ -148,11 +156,13 @@ def replace(tmp: Path, path: Path) -> None:
     try:
         holder = _read(token_file) if lock is not None else None
         if holder != token:
-            who = "no run" if holder is None else f"run {holder[:12]}"
-            raise RunSuperseded(
-                f"not writing {path}: a newer run owns the outputs guarded by {token_file} "
-                f"({who} now, this job's run {token[:12]}); this older job's results are dropped"
-            )
+            if holder == f"released-{token}":
+                why = "this job's run was abandoned (its runner is gone, or it was stopped)"
+            else:
+                who = "no run" if holder is None else f"run {holder[:12]}"
+                why = (f"a newer run owns the outputs guarded by {token_file} ({who} now, this "
+                       f"job's run {token[:12]}): this older job's results are dropped")  # fmt: skip
+            raise RunSuperseded(f"not writing {path}: {why}")
         os.replace(tmp, path)
     finally:
         if lock is not None:

@@ -1,17 +1,40 @@
-"""``python -m thesislib.runner``: plan, run side by side, record, time, report."""
+"""``python -m thesislib.runner``: plan, run side by side, record, time, report.
+
+Before anything runs or is written, every input is checked and named when it is wrong: each
+notebook must be a percent-format ``.py`` script or a readable ``.ipynb`` (another file, a
+folder, a broken notebook: an error naming it), and ``--out`` (or ``build/notebooks``) a folder
+this process can write to. Each run has an id; every job claims its notebook's or stage's token
+with it (:mod:`thesislib.run_token`) and the runner writes a notebook's record, the timings and
+the report only while the run still owns them, so an older run never overwrites a newer one's.
+SIGTERM is an interrupt like Ctrl-C: the jobs stop their kernels and workers, and a runner
+killed outright takes them with it (each job watches the runner, :mod:`.job`).
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from ..checks import check_folder_path, check_writable_folder
 from ..config import ROOT, build_dir
+from ..processes import RUNNER_PID_ENV
+from ..run_token import (
+    RUN_DIR_ENV,
+    RUN_ID_ENV,
+    RunSuperseded,
+    claim_run,
+    new_token,
+    owning,
+    release_run,
+)
 from ..store import atomic_write_text, sha256_file
 from .execute import library_hash, record_path, run_key, up_to_date
 from .needs import PlanError, plan, read_needs
@@ -114,6 +137,75 @@ def _summary(rows: list[tuple[str, str, float, float]], total: float, cpu: float
           f"({busy:.0%} of {cores} cores busy)")  # fmt: skip
 
 
+def _check_notebook(nb: Path) -> str | None:
+    """What is wrong with ``nb`` as a notebook to run (None: nothing)."""
+    if not nb.exists():
+        return f"notebook not found: {nb}"
+    if nb.is_dir():
+        return f"{nb} is a folder, not a notebook"
+    if nb.suffix not in (".py", ".ipynb"):
+        return (f"{nb} is not a notebook: give a percent-format .py script (notebooks/NN_name.py) "
+                "or an .ipynb")  # fmt: skip
+    try:
+        text = nb.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        return f"cannot read the notebook {nb}: {err}"
+    if nb.suffix == ".ipynb":
+        import nbformat
+
+        try:
+            nbformat.validate(nbformat.reads(text, as_version=4))
+        except Exception as err:  # NotJSONError, ValidationError, KeyError, ...
+            first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+            return f"{nb} is not a readable notebook ({type(err).__name__}: {first[:200]})"
+    return None
+
+
+def _check_out(out: Path | None) -> str | None:
+    """What is wrong with the folder of executed copies (None: nothing)."""
+    where = out if out is not None else build_dir() / "notebooks"
+    what = "--out" if out is not None else "the executed notebooks' folder"
+    try:
+        check_writable_folder(check_folder_path(where, what), what)
+    except (NotADirectoryError, PermissionError) as err:
+        return str(err.strerror or err)
+    return None
+
+
+@contextlib.contextmanager
+def _run_environment(out: Path | None):
+    """The environment this run's jobs inherit (the runner's pid, the run's id and token
+    folder), and SIGTERM as an interrupt like SIGINT, each releasing the run's tokens first;
+    all undone afterwards. Yields (folder, run id)."""
+    folder = (out or build_dir() / "notebooks") / ".runs"
+    run_id = new_token()
+    env = {RUNNER_PID_ENV: str(os.getpid()), RUN_DIR_ENV: str(folder), RUN_ID_ENV: run_id}
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+
+    def interrupt(signum, frame):
+        # the run is given up: nothing its jobs still have in flight may land, whatever they
+        # do with the signal they get next (thesislib.run_token)
+        for token_file in folder.glob("*.token"):
+            release_run(token_file, run_id)
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    previous = {}
+    with contextlib.suppress(ValueError):  # (not the main thread: left alone)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, interrupt)
+    try:
+        yield folder, run_id
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
 def main(argv: list[str] | None = None) -> int:
     from ..cores import cores as machine_cores
 
@@ -126,9 +218,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     n_jobs = args.jobs or cores
-    missing = [str(nb) for nb in args.notebooks if not nb.is_file()]
-    if missing:
-        print(f"error: notebook(s) not found: {', '.join(missing)}", file=sys.stderr)
+    problems = [p for p in map(_check_notebook, args.notebooks) if p]
+    problems += [p for p in [_check_out(args.out)] if p]
+    if problems:
+        print("\n".join(f"error: {p}" for p in problems), file=sys.stderr)
         return 2
     notebooks = [nb.resolve() for nb in args.notebooks]
     keys = _Keys()
@@ -179,7 +272,20 @@ def main(argv: list[str] | None = None) -> int:
     jobs = {n: j for n, j in jobs.items() if n in todo or j.kind == "notebook"}
     print(f"[runner] SCALE={scale}: {len(run_nb)} notebook(s) and {len(stages)} stage(s) to run, "
           f"{n_jobs} at a time on {cores} cores", flush=True)  # fmt: skip
+    logs = (args.out or build_dir() / "notebooks") / "logs"
+    try:
+        with _run_environment(args.out) as (tokens, run_id):
+            claim_run(tokens / "runner.token", run_id)  # the timings and the report
+            return _run(args, jobs, todo, given, skipped, key_of, notebooks, prev_nb, scale,
+                        cores, n_jobs, logs, t_start, tokens, run_id)  # fmt: skip
+    except KeyboardInterrupt:
+        print("[runner] interrupted: the running jobs stopped their kernels and workers; "
+              "nothing they had not finished was recorded", file=sys.stderr, flush=True)  # fmt: skip
+        return 130
 
+
+def _run(args, jobs, todo, given, skipped, key_of, notebooks, prev_nb, scale, cores, n_jobs,
+         logs, t_start, tokens, run_id) -> int:  # fmt: skip
     def on_start(job, running):
         what = "stage" if job.kind == "stage" else "notebook"
         print(f"[runner] {job.name} ({what}) started, {running} running", flush=True)
@@ -192,18 +298,21 @@ def main(argv: list[str] | None = None) -> int:
                 exe = (args.out or build_dir() / "notebooks") / f"{o.name}.ipynb"
                 where = f" -> {exe}"
                 outputs = {str(f): sha256_file(f) for f in o.outputs if f.is_file()}
-                atomic_write_text(
-                    record_path(nb, args.out),
-                    json.dumps({"key": key_of[o.name], "outputs": outputs,
-                                "seconds": o.wall_s, "cpu_s": o.cpu_s}, indent=1),
-                )  # fmt: skip
+                try:
+                    with owning(tokens / f"notebook-{o.name}.token", run_id):
+                        atomic_write_text(
+                            record_path(nb, args.out),
+                            json.dumps({"key": key_of[o.name], "outputs": outputs,
+                                        "seconds": o.wall_s, "cpu_s": o.cpu_s}, indent=1),
+                        )  # fmt: skip
+                except RunSuperseded:
+                    where += " (a newer run owns its outputs: no record written)"
             print(f"[runner] {o.name}: done in {o.wall_s:.1f} s wall, {o.cpu_s:.1f} s CPU{where}",
                   flush=True)  # fmt: skip
         else:
             print(f"[runner] {o.name}: FAILED after {o.wall_s:.1f} s (log {o.log})\n{o.error}",
                   file=sys.stderr, flush=True)  # fmt: skip
 
-    logs = (args.out or build_dir() / "notebooks") / "logs"
     outcomes = run_jobs(
         jobs, todo, n_jobs=n_jobs, cores=cores, logs=logs, out=args.out, timeout=args.timeout,
         priority=lambda n: float(_last_wall(prev_nb.get(n, {}))),
@@ -213,21 +322,26 @@ def main(argv: list[str] | None = None) -> int:
     failed = [o.name for o in outcomes.values() if o.status != "done"]
     not_run = [n for n in todo if n not in outcomes]
     doc = _timings(scale, cores, n_jobs, total, given, skipped, outcomes, prev_nb, failed)
-    atomic_write_text(timings_path(args.out), json.dumps(doc, indent=1) + "\n")
-    rows = [(n, "stage", o.wall_s, o.cpu_s) for n, o in outcomes.items() if o.kind == "stage"]
-    for n in given:
-        e = doc["notebooks"][n]
-        rows.append((n, e["status"], e["wall_s"], e["cpu_s"]))
-    _summary(rows, total, sum(o.cpu_s for o in outcomes.values()), cores)
-    if failed or not_run:
-        print(f"[runner] failed: {', '.join(failed)}; not run: {', '.join(not_run) or 'none'}",
-              file=sys.stderr)  # fmt: skip
-        return 1
-    if not args.no_report:
-        from .report import write_report
+    with owning(tokens / "runner.token", run_id):
+        try:
+            atomic_write_text(timings_path(args.out), json.dumps(doc, indent=1) + "\n")
+        except RunSuperseded as err:
+            print(f"[runner] {err}", file=sys.stderr)
+            return 1
+        rows = [(n, "stage", o.wall_s, o.cpu_s) for n, o in outcomes.items() if o.kind == "stage"]
+        for n in given:
+            e = doc["notebooks"][n]
+            rows.append((n, e["status"], e["wall_s"], e["cpu_s"]))
+        _summary(rows, total, sum(o.cpu_s for o in outcomes.values()), cores)
+        if failed or not_run:
+            print(f"[runner] failed: {', '.join(failed)}; not run: {', '.join(not_run) or 'none'}",
+                  file=sys.stderr)  # fmt: skip
+            return 1
+        if not args.no_report:
+            from .report import write_report
 
-        index = write_report(notebooks, out=args.out)
-        print(f"[runner] report: {index}")
+            index = write_report(notebooks, out=args.out)
+            print(f"[runner] report: {index}")
     return 0
 
 

@@ -5,7 +5,9 @@ reads it, executes it with nbclient in its folder (so relative paths work), with
 cell, and writes the executed copy to ``build/notebooks/NN_name.ipynb`` (never over the source).
 A failing cell, a cell that runs past its timeout and a kernel that dies are each reported with
 the notebook, the cell's number and its source (and the traceback where there is one). The
-kernel talks to the runner over local IPC sockets, not TCP.
+kernel talks to the runner over local IPC sockets, not TCP. An interrupted run (Ctrl-C,
+SIGTERM) or one that a newer run superseded (:class:`thesislib.run_token.RunSuperseded`)
+leaves the previous executed copy as it was: only a finished or failed run writes one.
 """
 
 from __future__ import annotations
@@ -24,6 +26,8 @@ from ..config import build_dir
 from ..store import atomic_write_text, sha256_file
 
 __all__ = [
+    "on_signal",
+    "abandon_kernels",
     "NotebookError",
     "RunResult",
     "run_notebook",
@@ -38,6 +42,27 @@ _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 class NotebookError(RuntimeError):
     """A notebook cell failed; the message holds the cell's source and traceback."""
+
+
+_LIVE: dict[int, dict] = {}  # the kernels this process runs: their socket folder, connection
+_ON_SIGNAL: list = []  # set by a runner job: what SIGINT / SIGTERM do while a notebook runs
+
+
+def on_signal(handler) -> None:
+    """Have SIGINT and SIGTERM call ``handler(signum)`` while a notebook runs, instead of
+    nbclient's own handlers (which shut the kernel down gently and record the interrupted
+    cells as a failed run): a runner job abandons its run at once (:mod:`.job`)."""
+    _ON_SIGNAL[:] = [handler]
+
+
+def abandon_kernels() -> None:
+    """Remove the socket folders and connection files of this process's kernels (for a job
+    that is abandoned: its kernels are killed, no shutdown will clean them up)."""
+    for live in list(_LIVE.values()):
+        shutil.rmtree(live.get("sockets", ""), ignore_errors=True)
+        conn = live.get("connection_file")
+        if conn:
+            Path(conn).unlink(missing_ok=True)
 
 
 @dataclass(frozen=True)
@@ -86,6 +111,8 @@ def run_notebook(
         If ``path`` does not exist.
     NotebookError
         If a cell raises; the message names the cell and shows its source and traceback.
+    thesislib.run_token.RunSuperseded
+        A newer run owns the notebook's outputs (under the runner): nothing more is written.
     """
     import nbformat
     from nbclient import NotebookClient
@@ -124,22 +151,39 @@ def run_notebook(
     def _on_cell_start(cell, cell_index):
         current.update(cell=cell, index=cell_index)
 
+    def _on_notebook_start(notebook):
+        live["connection_file"] = getattr(client.km, "connection_file", None)
+        if _ON_SIGNAL:  # (nbclient installed its handlers on the loop just before this)
+            import asyncio
+            import signal
+
+            loop = asyncio.get_running_loop()
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                loop.add_signal_handler(sig, _ON_SIGNAL[0], sig)
+
     client.on_cell_start = _on_cell_start
+    client.on_notebook_start = _on_notebook_start
+    live = _LIVE.setdefault(id(client), {"sockets": sockets})
+    finished = False  # False: interrupted or superseded, nothing written
     try:
         client.execute(env=kernel_env)
+        finished = True
     except CellTimeoutError:
+        finished = True
         raise NotebookError(
             f"{path.name}: cell {current.get('index')} ran past the timeout of {timeout} s per "
             f"cell (raise it with --timeout)\n--- source ---\n"
             f"{current.get('cell', {}).get('source', '<unknown cell>')}"
         ) from None
     except DeadKernelError as exc:
+        finished = True
         raise NotebookError(
             f"{path.name}: the kernel died while running cell {current.get('index')} (out of "
             f"memory, a crash in native code, or killed): {exc}\n--- source ---\n"
             f"{current.get('cell', {}).get('source', '<unknown cell>')}"
         ) from None
     except CellExecutionError as exc:
+        finished = not _superseded(nb)
         failed = next(
             (
                 (i, c)
@@ -152,16 +196,33 @@ def run_notebook(
         i, cell = failed
         src = cell.source if cell is not None else "<unknown cell>"
         err = _ANSI.sub("", str(exc)).split("------------------")[-1].strip()
+        if not finished:
+            from ..run_token import RunSuperseded
+
+            last = err.strip().splitlines()[-1] if err.strip() else ""
+            raise RunSuperseded(f"{path.name}: cell {i}: {last}") from None
         raise NotebookError(
             f"{path.name}: cell {i} failed\n--- source ---\n{src}\n--- traceback ---\n{err}"
         ) from None
     finally:
-        # the executed copy is a plain notebook: not paired with a script (opened in
-        # JupyterLab, jupytext would otherwise write a .py beside it on save)
-        nb.metadata.get("jupytext", {}).pop("formats", None)
-        atomic_write_text(executed, nbformat.writes(nb))
+        _LIVE.pop(id(client), None)
         shutil.rmtree(sockets, ignore_errors=True)
+        if finished:
+            # the executed copy is a plain notebook: not paired with a script (opened in
+            # JupyterLab, jupytext would otherwise write a .py beside it on save)
+            nb.metadata.get("jupytext", {}).pop("formats", None)
+            atomic_write_text(executed, nbformat.writes(nb))
     return RunResult(path, executed, time.perf_counter() - t0)
+
+
+def _superseded(nb) -> bool:
+    """Whether a cell failed because a newer run owns the outputs (nothing more is written)."""
+    return any(
+        o.get("output_type") == "error" and o.get("ename") == "RunSuperseded"
+        for c in nb.cells
+        if c.cell_type == "code"
+        for o in c.get("outputs", [])
+    )
 
 
 _KEY_ENV = ("SCALE", "THESIS_DATA_DIR", "THESIS_FIGURES_DIR", "THESIS_RECORDINGS_DIR",
