@@ -164,3 +164,94 @@ def test_terraced_fields_have_rough1s_statistics():
     for level in FIELD_LEVELS[1:]:
         ours = np.median([median_brick(x, level) for x in f])
         assert 0.5 < ours / median_brick(img, level) < 2.0, level
+
+
+# ---- faults named at the entry point (issue: silent and obscure cases) ------------------------
+
+
+def test_a_level_copied_over_another_is_refused(tmp_path, monkeypatch):
+    src = _repo(tmp_path / "src", level="noise_20p", terrains=("foam", "snow"), n=2)
+    _repo(tmp_path / "src", level="noise_3p", terrains=("foam", "snow"), n=2)
+    out = tmp_path / "out"
+    td.convert_archive(src, out)
+    monkeypatch.setenv("THESIS_ORIGINAL_DIR", str(out))
+    assert td.load_thesis_runs("noise_3p").terrain_noise == 0.03
+    for suffix in ("npz", "json"):  # the 20 % runs put where the 3 % ones belong
+        (out / f"thesis_runs_noise_3p.{suffix}").write_bytes(
+            (out / f"thesis_runs_noise_20p.{suffix}").read_bytes()
+        )
+    with pytest.raises(ValueError, match=r"hold the 'noise_20p' level, not 'noise_3p'"):
+        td.load_thesis_runs("noise_3p")
+
+
+@pytest.mark.parametrize("field", ["NaN", "-inf", "Infinity", "1e400", "nan"])
+def test_a_recording_with_a_non_finite_field_is_refused_naming_it(tmp_path, field):
+    src = _repo(tmp_path / "src", terrains=("rock",), n=2)
+    bad = sorted(src.rglob("*.txt"))[1]
+    lines = bad.read_text().splitlines()
+    cells = lines[6].split(";")
+    cells[20] = field  # column 20: the foot contact fr_m
+    lines[6] = ";".join(cells)
+    bad.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match=rf"{bad.name} line 7: column fr_m is '{field}'"):
+        td.convert_archive(src, tmp_path / "out")
+    assert not (tmp_path / "out" / "thesis_runs_no_noise.npz").exists()
+
+
+def test_a_sealed_file_with_non_finite_values_is_refused_at_load(tmp_path, monkeypatch):
+    from thesislib import store
+    from thesislib.thesis_convert import STAGE, VERSION, level_key
+
+    src = _repo(tmp_path / "src", terrains=("gravel",), n=2)
+    out = tmp_path / "out"
+    path = td.convert_archive(src, out)[0]
+    entry = store.load_entry(path, stage=STAGE)
+    arrays = dict(entry.arrays)
+    arrays["values"] = arrays["values"].copy()
+    arrays["values"][1, 40, 3] = np.inf  # inside run 1's recorded rows: a foreign writer's file
+    store.save_entry(path, store.Entry(arrays, entry.meta), stage=STAGE,
+                     key=level_key("no_noise"), version=VERSION)  # fmt: skip
+    monkeypatch.setenv("THESIS_ORIGINAL_DIR", str(out))
+    with pytest.raises(ValueError, match=r"run 1 \(job 3\) row 41 column atl_f = inf"):
+        td.load_thesis_runs("no_noise")
+
+
+def test_values_beyond_float16_are_stored_as_float32(tmp_path, monkeypatch):
+    src = _repo(tmp_path / "src", terrains=("grass",), n=1)
+    f = next(src.rglob("*.txt"))
+    lines = f.read_text().splitlines()
+    cells = lines[3].split(";")
+    cells[5] = "-123456.75"
+    lines[3] = ";".join(cells)
+    f.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    td.convert_archive(src, out)
+    assert np.load(out / "thesis_runs_no_noise.npz")["values"].dtype == np.float32
+    monkeypatch.setenv("THESIS_ORIGINAL_DIR", str(out))
+    runs = td.load_thesis_runs("no_noise")
+    assert runs.values[0, 3, 4] == np.float32(-123456.75)  # not -inf
+    plain = _repo(tmp_path / "plain", terrains=("grass",), n=1)
+    td.convert_archive(plain, tmp_path / "out2")
+    assert np.load(tmp_path / "out2" / "thesis_runs_no_noise.npz")["values"].dtype == np.float16
+
+
+def test_a_damaged_archive_member_and_a_binary_file_are_named(recordings, tmp_path, capsys):
+    src, _, _ = recordings
+    archive = tmp_path / "archive.zip"
+    members = sorted(src.rglob("*.txt"))
+    with zipfile.ZipFile(archive, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for p in members:
+            z.write(p, p.relative_to(src).as_posix())
+    data = bytearray(archive.read_bytes())
+    with zipfile.ZipFile(archive) as z:
+        info = z.infolist()[2]
+    start = info.header_offset + 30 + len(info.filename) + 10  # inside its compressed bytes
+    data[start : start + 8] = b"\xff" * 8
+    archive.write_bytes(bytes(data))
+    assert td.main(["--convert", str(archive), "--out", str(tmp_path / "o1")]) == 1
+    err = capsys.readouterr().err
+    assert f"its member {info.filename} cannot be read" in err and str(archive) in err
+    assert "Traceback" not in err
+    members[0].write_bytes(b"1;\xff\xfe;0.2\n")  # not UTF-8: a binary file in the folder
+    with pytest.raises(ValueError, match=rf"{members[0].name} is no text"):
+        td.convert_archive(src, tmp_path / "o2")

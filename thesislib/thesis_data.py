@@ -15,7 +15,11 @@ length are NaN), the lengths, the terrain names, runs ordered by
 ``sorted(glob(...))``). It reads, in this order, ``$THESIS_ORIGINAL_DIR``, the project's own
 download (``data/thesis_runs/``) and the shared copy beside the checkout
 (``../shared/data/thesis_runs/``), and checks every file's sha256: the shared ``no_noise`` file
-against :data:`KNOWN_SHA256`, a converted file against the sealed record written beside it.
+against :data:`KNOWN_SHA256`, a converted file against the sealed record written beside it,
+whose key and metadata must name the level asked for (a converted ``noise_1p`` file copied
+over ``no_noise`` is refused, not loaded as ``no_noise``). A recording with a NaN or infinite
+value within its recorded rows is refused naming the run. The conversion and the files'
+layout are :mod:`thesislib.thesis_convert`.
 
 ``python -m thesislib.thesis_data --download`` fetches GitHub's archive of the pinned commit
 (about 900 MB of text, ``$THESIS_ORIGINAL_URL`` overrides the address) and converts all six
@@ -26,12 +30,8 @@ levels into ``data/thesis_runs/``; ``--convert FOLDER`` converts an archive or a
 from __future__ import annotations
 
 import argparse
-import hashlib
 import os
-import re
 import sys
-import zipfile
-from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,6 +41,21 @@ from . import store
 from .config import ROOT, data_dir
 from .robot.sensors import SENSOR_NAMES
 from .terrains import TERRAIN_NAMES
+from .thesis_convert import (
+    EXTRA_TERRAINS,
+    LEVELS,
+    RECORDED_NAMES,
+    STAGE,
+    STEPS,
+    THESIS_COMMIT,
+    THESIS_REPO,
+    VERSION,
+    check_level,
+    convert_archive,
+    convert_texts,
+    download,
+    level_key,
+)
 
 __all__ = [
     "LEVELS",
@@ -58,38 +73,12 @@ __all__ = [
     "main",
 ]
 
-#: The thesis repository's commit whose ``data/`` folder holds the recordings ("Final version
-#: for printing done."; the next commit deleted the folder).
-THESIS_COMMIT = "61cd5766"
-THESIS_REPO = "kitt10/master_thesis_2016"
-_DEFAULT_URL = f"https://github.com/{THESIS_REPO}/archive/{THESIS_COMMIT}.zip"
-
-#: Level name -> (folder in the repository's ``data/``, file prefix, terrain noise of Table 4.5).
-LEVELS: dict[str, tuple[str, str, float]] = {
-    "no_noise": ("no_noise", "nn", 0.0),
-    "noise_1p": ("noise_1p", "n1p", 0.01),
-    "noise_3p": ("noise_3p", "n3p", 0.03),
-    "noise_5p": ("noise_5p", "n5p", 0.05),
-    "noise_10p": ("noise_10p", "n10p", 0.1),
-    "noise_20p": ("noise_20p", "n20p", 0.2),
-}
 
 #: sha256 of the files as distributed in the project's shared folder.
 KNOWN_SHA256: dict[str, str] = {
     "thesis_runs_no_noise.npz": "6e182c65b732fd50f4f51a4e44d4d2c557d5cf876b3ee78d2ed5ae1adb84e9f6",
     "rough1.ppm": "c4ce7fc6b610f52a44bd79fe07fb9c71f2058c280860c77777d2ed638405b53e",
 }
-
-#: The recorded columns (the thesis code's ``sensors.json``), in the files' order.
-RECORDED_NAMES: tuple[str, ...] = tuple(
-    [f"a{j}{s}_{p}" for j in ("t", "c", "f") for s in ("r", "l") for p in ("f", "m", "h")]
-    + [f"f{s}_{p}" for s in ("r", "l") for p in ("f", "m", "h")]
-)
-_STEPS = 100  # rows kept per run (the files have 95-98)
-_STAGE = "thesis-runs"
-_VERSION = 1
-_FILE = re.compile(r"(?:^|/)(?P<prefix>[a-z0-9]+)_(?P<terrain>[a-z]+)_tripod_job(?P<job>\d+)\.txt$")
-_EXTRA_TERRAINS = ("tiles",)  # recorded by the thesis code, not among Table 4.4's 14 classes
 
 
 class ThesisDataMissing(FileNotFoundError):
@@ -142,13 +131,7 @@ class ThesisRuns:
         """Runs per terrain, in terrain order."""
         names, counts = np.unique(self.terrain, return_counts=True)
         found = dict(zip(names.tolist(), counts.tolist(), strict=True))
-        return {t: found[t] for t in (*TERRAIN_NAMES, *_EXTRA_TERRAINS) if t in found}
-
-
-def _check_level(level: str) -> str:
-    if not isinstance(level, str) or level not in LEVELS:
-        raise ValueError(f"unknown level {level!r}; known levels: {', '.join(LEVELS)}")
-    return level
+        return {t: found[t] for t in (*TERRAIN_NAMES, *EXTRA_TERRAINS) if t in found}
 
 
 def thesis_data_folders() -> list[Path]:
@@ -184,17 +167,25 @@ def _find(name: str) -> Path | None:
 
 def thesis_data_available(level: str = "no_noise") -> bool:
     """Whether :func:`load_thesis_runs` finds ``level`` (no checksum is computed)."""
-    return _find(f"thesis_runs_{_check_level(level)}.npz") is not None
+    return _find(f"thesis_runs_{check_level(level)}.npz") is not None
 
 
-def _read_checked(path: Path) -> tuple[dict[str, np.ndarray], str]:
-    """The arrays of a recordings file after checking its sha256 (sealed record or known)."""
+def _read_checked(path: Path, level: str) -> tuple[dict[str, np.ndarray], str]:
+    """The arrays of a recordings file after checking its sha256 (sealed record or known) and,
+    for a converted file, that it holds ``level``."""
     record = path.with_suffix(".json")
     if record.is_file():  # converted here: a sealed store entry
         try:
-            entry = store.load_entry(path, stage=_STAGE, version=_VERSION)
+            entry = store.load_entry(path, stage=STAGE, version=VERSION)
         except store.StoreError as err:
             raise ValueError(f"thesis recordings {path}: {err}") from None
+        stored = entry.meta.get("level") if isinstance(entry.meta, dict) else None
+        if stored != level or _record_key(record) != level_key(level):
+            raise ValueError(
+                f"thesis recordings {path} hold the {stored!r} level, not {level!r} (a file of "
+                f"another level copied under this name?): convert the {level} recordings "
+                "again (`python -m thesislib.thesis_data --convert SOURCE`)"
+            )
         return entry.arrays, store.sha256_file(path)
     digest = store.sha256_file(path)
     known = KNOWN_SHA256.get(path.name)
@@ -213,6 +204,16 @@ def _read_checked(path: Path) -> tuple[dict[str, np.ndarray], str]:
         raise ValueError(f"cannot read thesis recordings {path}: {err}") from None
 
 
+def _record_key(record: Path) -> str | None:
+    import json
+
+    try:
+        doc = json.loads(record.read_text())
+    except (OSError, ValueError):
+        return None
+    return doc.get("key") if isinstance(doc, dict) else None
+
+
 def _check_arrays(arrays: dict, path: Path) -> None:
     need = {"values", "length", "terrain", "terrain_names", "job", "sensor_names"}
     missing = need - set(arrays)
@@ -220,20 +221,34 @@ def _check_arrays(arrays: dict, path: Path) -> None:
         raise ValueError(f"{path} is not a thesis recordings file: missing {sorted(missing)}")
     v = arrays["values"]
     n = len(v)
-    if v.ndim != 3 or v.shape[2] != len(RECORDED_NAMES) or v.shape[1] > _STEPS:
-        raise ValueError(f"{path}: values must have shape (n, <= {_STEPS}, 24), got {v.shape}")
+    if v.ndim != 3 or v.shape[2] != len(RECORDED_NAMES) or v.shape[1] > STEPS:
+        raise ValueError(f"{path}: values must have shape (n, <= {STEPS}, 24), got {v.shape}")
     for k in ("length", "terrain", "job"):
         if arrays[k].shape != (n,):
             raise ValueError(f"{path}: {k} must have shape ({n},), got {arrays[k].shape}")
     if tuple(str(s) for s in arrays["sensor_names"]) != RECORDED_NAMES:
         raise ValueError(f"{path}: unexpected sensor columns {list(arrays['sensor_names'])}")
     names = [str(s) for s in arrays["terrain_names"]]
-    unknown = set(names) - set(TERRAIN_NAMES) - set(_EXTRA_TERRAINS)
+    unknown = set(names) - set(TERRAIN_NAMES) - set(EXTRA_TERRAINS)
     if unknown:
         raise ValueError(f"{path}: unknown terrains {sorted(unknown)}")
     t = arrays["terrain"].astype(int)
     if n and (t.min() < 0 or t.max() >= len(names)):
         raise ValueError(f"{path}: terrain indices outside 0..{len(names) - 1}")
+    if v.dtype.kind != "f":
+        raise ValueError(f"{path}: values must be floats, got dtype {v.dtype}")
+    length = arrays["length"].astype(int)
+    if n and (length.min() < 1 or length.max() > v.shape[1]):
+        raise ValueError(f"{path}: run lengths outside 1..{v.shape[1]}")
+    recorded = np.arange(v.shape[1])[None, :] < length[:, None]  # rows after a run's end: NaN
+    bad = recorded[:, :, None] & ~np.isfinite(v)
+    if bad.any():
+        run, row, col = (int(i) for i in np.argwhere(bad)[0])
+        raise ValueError(
+            f"{path}: {int(bad.any(axis=(1, 2)).sum())} run(s) hold NaN or infinite values, e.g. "
+            f"run {run} (job {int(arrays['job'][run])}) row {row + 1} column "
+            f"{RECORDED_NAMES[col]} = {float(v[run, row, col])}; convert the recordings again"
+        )
 
 
 def load_thesis_runs(level: str = "no_noise", *, include_tiles: bool = False) -> ThesisRuns:
@@ -255,16 +270,16 @@ def load_thesis_runs(level: str = "no_noise", *, include_tiles: bool = False) ->
         The level's file is in none of :func:`thesis_data_folders` (the message says where to
         get it).
     """
-    _check_level(level)
+    check_level(level)
     name = f"thesis_runs_{level}.npz"
     path = _find(name)
     if path is None:
         raise ThesisDataMissing(_where_to_get(f"the {level!r} recordings ({name})"))
-    arrays, digest = _read_checked(path)
+    arrays, digest = _read_checked(path, level)
     _check_arrays(arrays, path)
     names = [str(s) for s in arrays["terrain_names"]]
     run_terrain = np.array(names)[arrays["terrain"].astype(int)]
-    order_names = list(TERRAIN_NAMES) + (list(_EXTRA_TERRAINS) if include_tiles else [])
+    order_names = list(TERRAIN_NAMES) + (list(EXTRA_TERRAINS) if include_tiles else [])
     rank = {t: i for i, t in enumerate(order_names)}
     keep = np.array([t in rank for t in run_terrain], bool)
     idx = np.flatnonzero(keep)
@@ -272,7 +287,7 @@ def load_thesis_runs(level: str = "no_noise", *, include_tiles: bool = False) ->
     # terrain order, then file order (zero-padded job numbers sort like the file names)
     idx = idx[np.lexsort((job[idx], [rank[t] for t in run_terrain[idx]]))]
     raw = arrays["values"][idx].astype(np.float32)
-    values = np.full((len(idx), _STEPS, len(SENSOR_NAMES)), np.nan, np.float32)
+    values = np.full((len(idx), STEPS, len(SENSOR_NAMES)), np.nan, np.float32)
     values[:, : raw.shape[1]] = raw  # columns already in Table 4.1 order (RECORDED_NAMES)
     terrain = run_terrain[idx]
     return ThesisRuns(
@@ -307,137 +322,6 @@ def load_rough1() -> np.ndarray:
     w, h = (int(x) for x in head[1].split())
     img = np.frombuffer(head[3], np.uint8).reshape(h, w, 3)
     return img[:, :, 0].astype(float) / 256.0
-
-
-# ---------------------------------------------------------------------------------------------
-# Conversion of the original text files
-# ---------------------------------------------------------------------------------------------
-
-
-def _parse_run(text: str, where: str) -> np.ndarray:
-    rows = []
-    for i, line in enumerate(text.strip().splitlines()):
-        cells = [c for c in line.strip().split(";") if c != ""]
-        if len(cells) != 1 + len(RECORDED_NAMES):
-            raise ValueError(f"{where} line {i + 1}: {len(cells)} fields, expected 25")
-        try:
-            rows.append([float(c) for c in cells[1:]])
-        except ValueError:
-            raise ValueError(f"{where} line {i + 1}: a field is not a number") from None
-    if not rows or len(rows) > _STEPS:
-        raise ValueError(f"{where}: {len(rows)} rows, expected 1..{_STEPS}")
-    return np.array(rows)
-
-
-def convert_texts(files: Iterable[tuple[str, str]], level: str, out_dir: str | Path) -> Path:
-    """Convert one level's text files into ``<out_dir>/thesis_runs_<level>.npz`` (a sealed store
-    entry: npz + json with its sha256), written atomically.
-
-    ``files`` yields ``(path inside the repository, text)``; paths of other levels are skipped.
-    Runs are kept in file-name order. Returns the written path.
-    """
-    _check_level(level)
-    folder, prefix, _ = LEVELS[level]
-    runs = []
-    for name, text in files:
-        m = _FILE.search(name)
-        if not m or f"/{folder}/" not in f"/{name}" or m["prefix"] != prefix:
-            continue
-        runs.append((Path(name).name, m["terrain"], int(m["job"]), _parse_run(text, name)))
-    if not runs:
-        raise ValueError(f"no {level} recordings ({folder}/{prefix}_<terrain>/...txt) found")
-    runs.sort(key=lambda r: r[0])
-    names = sorted({r[1] for r in runs})
-    unknown = set(names) - set(TERRAIN_NAMES) - set(_EXTRA_TERRAINS)
-    if unknown:
-        raise ValueError(f"{level}: unknown terrains {sorted(unknown)} in the recordings")
-    n = len(runs)
-    values = np.full((n, _STEPS, len(RECORDED_NAMES)), np.nan, np.float16)
-    for i, r in enumerate(runs):
-        values[i, : len(r[3])] = r[3]
-    arrays = {
-        "values": values,
-        "length": np.array([len(r[3]) for r in runs], np.int16),
-        "terrain": np.array([names.index(r[1]) for r in runs], np.int8),
-        "terrain_names": np.array(names),
-        "job": np.array([r[2] for r in runs], np.int32),
-        "sensor_names": np.array(RECORDED_NAMES),
-    }
-    path = Path(out_dir) / f"thesis_runs_{level}.npz"
-    key = store.entry_key(_STAGE, _VERSION, {"level": level, "commit": THESIS_COMMIT}, {})
-    meta = {"level": level, "commit": THESIS_COMMIT, "runs": n}
-    store.save_entry(path, store.Entry(arrays, meta), stage=_STAGE, key=key, version=_VERSION)
-    return path
-
-
-def convert_archive(source: str | Path, out_dir: str | Path | None = None) -> list[Path]:
-    """Convert every level found in ``source`` (GitHub's zip of the repository, or a folder that
-    holds its ``data/``) into ``out_dir`` (default ``<data>/thesis_runs``); returns the paths."""
-    source = Path(source)
-    out_dir = Path(out_dir) if out_dir is not None else data_dir() / "thesis_runs"
-    if not source.exists():
-        raise FileNotFoundError(f"{source} does not exist")
-    written = []
-    for level in LEVELS:
-        try:
-            written.append(convert_texts(_iter_texts(source), level, out_dir))
-        except ValueError as err:
-            if "found" not in str(err):
-                raise
-    if not written:
-        raise ValueError(f"{source} holds no thesis recordings (data/<level>/...txt)")
-    rough = _rough1_from(source)
-    if rough is not None:
-        store.atomic_write(out_dir / "rough1.ppm", lambda fh: fh.write(rough))
-    return written
-
-
-def _iter_texts(source: Path):
-    if source.is_dir():
-        for p in sorted(source.rglob("*_tripod_job*.txt")):
-            yield p.relative_to(source).as_posix(), p.read_text()
-        return
-    try:
-        zf = zipfile.ZipFile(source)
-    except zipfile.BadZipFile:
-        raise ValueError(f"{source} is neither a folder nor a zip archive") from None
-    with zf:
-        for info in zf.infolist():
-            if info.filename.endswith(".txt") and "_tripod_job" in info.filename:
-                yield info.filename, zf.read(info).decode("utf-8", "replace")
-
-
-def _rough1_from(source: Path) -> bytes | None:
-    if source.is_dir():
-        hits = sorted(source.rglob("rough1.ppm"))
-        return hits[0].read_bytes() if hits else None
-    with zipfile.ZipFile(source) as zf:
-        for info in zf.infolist():
-            if info.filename.endswith("/rough1.ppm"):
-                return zf.read(info)
-    return None
-
-
-def download(out_dir: str | Path | None = None, url: str | None = None) -> list[Path]:
-    """Fetch the repository's archive at :data:`THESIS_COMMIT` (``$THESIS_ORIGINAL_URL`` or
-    ``url`` overrides the address) and convert it (:func:`convert_archive`)."""
-    import tempfile
-    import urllib.request
-
-    url = url or os.environ.get("THESIS_ORIGINAL_URL", "").strip() or _DEFAULT_URL
-    out_dir = Path(out_dir) if out_dir is not None else data_dir() / "thesis_runs"
-    with tempfile.TemporaryDirectory() as tmp:
-        target = Path(tmp) / "archive.zip"
-        try:
-            with urllib.request.urlopen(url, timeout=60) as resp, open(target, "wb") as fh:
-                h = hashlib.sha256()
-                while chunk := resp.read(1 << 20):
-                    fh.write(chunk)
-                    h.update(chunk)
-        except OSError as err:
-            raise ConnectionError(f"cannot download {url}: {err}") from None
-        print(f"downloaded {target.stat().st_size / 1e6:.0f} MB, sha256 {h.hexdigest()}")
-        return convert_archive(target, out_dir)
 
 
 def main(argv: list[str] | None = None) -> int:
