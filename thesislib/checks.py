@@ -119,15 +119,23 @@ def check_number(
         if (minimum is None or v >= minimum) and (maximum is None or v <= maximum):
             if (above is None or v > above) and (below is None or v < below):
                 return v
-    lo = (
-        f"[{minimum:g}"
-        if minimum is not None
-        else (f"({above:g}" if above is not None else "(-inf")
-    )
-    hi = (
-        f"{maximum:g}]" if maximum is not None else (f"{below:g})" if below is not None else "inf)")
-    )
-    msg = f"{name} must be a finite number in {lo}, {hi}, got {value!r}"
+    if minimum is not None:
+        lo = f"[{minimum:g}"
+    else:
+        lo = f"({above:g}" if above is not None else None
+    if maximum is not None:
+        hi = f"{maximum:g}]"
+    else:
+        hi = f"{below:g})" if below is not None else None
+    if lo and hi:
+        where = f" in {lo}, {hi}"
+    elif lo:  # one bound: "> 0", ">= 0"
+        where = (" >= " if lo[0] == "[" else " > ") + lo[1:]
+    elif hi:  # "<= 1", "< 1"
+        where = (" <= " if hi[-1] == "]" else " < ") + hi[:-1]
+    else:
+        where = ""
+    msg = f"{name} must be a finite number{where}, got {value!r}"
     if isinstance(value, bool | np.bool_):
         msg += " (a bool is not a number)"
     raise ValueError(f"{msg}; {hint}" if hint else msg)
@@ -249,7 +257,8 @@ def check_names(value, name: str, known=None, *, what: str = "names", minimum: i
             raise ValueError(f"unknown {what[:-1] if what.endswith('s') else what} {item!r} in "
                              f"{name}; known: {', '.join(known)}")  # fmt: skip
     if len(items) < minimum:
-        raise ValueError(f"{name} must hold at least {minimum} {what}, got {items!r}")
+        need = f"is empty: give {what}" if not items else f"needs at least {minimum} {what}"
+        raise ValueError(f"{name} {need}, got {items!r}")
     return items
 
 

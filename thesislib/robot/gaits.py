@@ -24,7 +24,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..checks import check_number, check_vector
+from ..checks import check_array, check_number, check_vector
 from .cpg import LEG_ORDER, TABLE_4_2, CPGParams
 
 __all__ = ["Gait", "GAITS", "TRIPOD_OFFSETS", "TETRAPOD_OFFSETS", "WAVE_OFFSETS", "get_gait"]
@@ -94,12 +94,8 @@ class Gait:
     def commands(self, outputs: np.ndarray) -> np.ndarray:
         """Motor commands (n, 18) from CPG outputs (n, 2): per leg, ``(o1, o2)`` rotated back
         (delayed) by the leg's offset, TC = ``p1 o1'``, CTr = ``p2 o2'``, FTi 0 (the actuator order)."""
-        try:
-            o = np.asarray(outputs, dtype=float)
-        except (TypeError, ValueError):
-            raise ValueError(f"outputs must be CPG outputs (n, 2), got {outputs!r:.80}") from None
-        if o.ndim != 2 or o.shape[1] != 2:
-            raise ValueError(f"outputs must have shape (n, 2), got {o.shape}")
+        # finite: a NaN output would pass the clip below and command NaN to every joint
+        o = check_array(outputs, "outputs", shape=(None, 2), hint="CPG outputs (o1, o2) per tick")
         # Table 4.2's weights turn (o1, o2) clockwise: turning a leg's copy anticlockwise by its
         # offset delays it by that share of a period
         ang = 2 * np.pi * np.asarray(self.offsets)

@@ -45,6 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..checks import check_array, check_number, check_type
+
 __all__ = [
     "ServoDatasheet",
     "EX_106_PLUS",
@@ -87,13 +89,14 @@ class ServoDatasheet:
     standby_current: float
 
     def __post_init__(self):
+        # (bools are no numbers: voltage=True is not 1 V; numpy numbers are: np.float32(18.5))
+        check_type(self.name, "a servo's name", str, "a string")
+        check_type(self.source, f"servo {self.name!r}: source", str, "a string (where published)")
         for k in ("voltage", "stall_torque", "stall_current", "no_load_speed"):
-            v = getattr(self, k)
-            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
-                raise ValueError(f"servo {self.name!r}: {k} must be a finite number > 0, got {v!r}")
-        v = self.standby_current
-        if not (isinstance(v, int | float) and np.isfinite(v) and v >= 0):
-            raise ValueError(f"servo {self.name!r}: standby_current must be >= 0, got {v!r}")
+            v = check_number(getattr(self, k), f"servo {self.name!r}: {k}", above=0.0)
+            object.__setattr__(self, k, v)
+        v = check_number(self.standby_current, f"servo {self.name!r}: standby_current", 0.0)
+        object.__setattr__(self, "standby_current", v)
 
     @property
     def resistance(self) -> float:
@@ -144,6 +147,20 @@ EX_106_PLUS = ServoDatasheet(
 SERVO = EX_106_PLUS
 
 
+def _operating_points(torque, velocity, servo) -> tuple[np.ndarray, np.ndarray]:
+    """Torques and speeds as finite float arrays of one shape, and a servo datasheet."""
+    check_type(
+        servo, "servo", ServoDatasheet, "a ServoDatasheet (e.g. thesislib.robot.servo.SERVO)"
+    )
+    tau = check_array(torque, "torque", hint="output torques (N m)")
+    omega = check_array(velocity, "velocity", hint="joint speeds (rad/s)")
+    if tau.shape != omega.shape:
+        raise ValueError(
+            f"torque and velocity must have the same shape, got {tau.shape}, {omega.shape}"
+        )
+    return tau, omega
+
+
 def servo_power(torque, velocity, servo: ServoDatasheet = SERVO) -> dict[str, np.ndarray]:
     """Electrical power of servos at output torques and joint speeds (module docstring).
 
@@ -160,15 +177,11 @@ def servo_power(torque, velocity, servo: ServoDatasheet = SERVO) -> dict[str, np
     dict of str -> ndarray, shape (...,)
         ``copper``, ``motion`` and ``idle`` (W, summed over the joints) and ``total``.
     """
-    tau = np.asarray(torque, dtype=float)
-    omega = np.asarray(velocity, dtype=float)
-    if tau.shape != omega.shape or tau.ndim < 1:
+    tau, omega = _operating_points(torque, velocity, servo)
+    if tau.ndim < 1:
         raise ValueError(
-            f"torque and velocity must have the same shape (..., n_joints), got {tau.shape} "
-            f"and {omega.shape}"
+            f"torque and velocity must have the shape (..., n_joints), got {tau.shape}"
         )
-    if not (np.isfinite(tau).all() and np.isfinite(omega).all()):
-        raise ValueError("torque and velocity must be finite")
     copper = (tau**2).sum(axis=-1) * servo.copper_coefficient
     motion = np.maximum(tau * omega, 0.0).sum(axis=-1) / servo.gear_efficiency
     idle = np.full(copper.shape, servo.idle_power * tau.shape[-1])
@@ -181,10 +194,7 @@ def beyond_envelope(torque, velocity, servo: ServoDatasheet = SERVO) -> np.ndarr
     exceeds ``V`` (a real servo of the datasheet could not follow there; the simulated servos,
     lpzrobots' 26.75 N m ones, can, and the power model extrapolates). Same shapes as
     :func:`servo_power`'s inputs; returns a bool array of that shape."""
-    tau = np.asarray(torque, dtype=float)
-    omega = np.asarray(velocity, dtype=float)
-    if tau.shape != omega.shape:
-        raise ValueError(f"torque and velocity shapes differ: {tau.shape} and {omega.shape}")
+    tau, omega = _operating_points(torque, velocity, servo)  # NaN is no point inside
     need = np.abs(tau) * servo.resistance / servo.torque_constant + np.sign(
         tau * omega
     ) * servo.back_emf_constant * np.abs(omega)

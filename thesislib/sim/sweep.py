@@ -21,7 +21,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ..checks import check_count, check_seed, ensure_folder, env_count
+from ..checks import (
+    check_count,
+    check_names,
+    check_number,
+    check_seed,
+    check_vector,
+    ensure_folder,
+    env_count,
+)
 from ..config import Scale, data_dir, get_scale
 from ..executor import SchedulerUnreachable, check_executor
 from ..robot.sensors import SENSOR_NAMES, sensor_index
@@ -129,8 +137,14 @@ def generate_sweep(
         env_count("THESIS_SIM_THREADS", 1, "simulation threads")
     check_executor(workers, scheduler)
     n_runs = int(sc.runs_per_terrain)
-    terrains = tuple(check_terrain(t) for t in (terrains or TERRAIN_NAMES))
-    levels = tuple(_check_level(v) for v in (noise_levels or TERRAIN_NOISE_LEVELS))
+    terrains = TERRAIN_NAMES if terrains is None else terrains
+    terrains = tuple(
+        check_terrain(t) for t in check_names(terrains, "terrains", what="terrain names", minimum=1)
+    )
+    levels = TERRAIN_NOISE_LEVELS if noise_levels is None else noise_levels
+    levels = tuple(_check_level(v) for v in check_vector(levels, "noise_levels"))
+    if not levels:
+        raise ValueError(f"noise_levels is empty: give levels of {TERRAIN_NOISE_LEVELS}")
     folder = ensure_folder(sweep_dir(sc), "the sweep folder")
     todo = []
     for t in terrains:
@@ -249,7 +263,7 @@ def _write_chunk(folder: Path, name: str, arrays: dict, meta: dict) -> None:
 
 
 def _check_level(v: float) -> float:
-    v = float(v)
+    v = check_number(v, "terrain-noise level", hint=f"one of {TERRAIN_NOISE_LEVELS}")
     if not any(np.isclose(v, lv) for lv in TERRAIN_NOISE_LEVELS):
         raise ValueError(
             f"unknown terrain-noise level {v!r}; the sweep's levels are {TERRAIN_NOISE_LEVELS}"

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...checks import check_count, check_number
+from ...checks import check_count, check_names, check_number, check_vector
 from ...config import get_scale
 from ...robot.gaits import GAITS
 from ...terrains import TERRAIN_NAMES, check_terrain
@@ -93,13 +93,18 @@ class GaitBudget:
     dwells: tuple = (4.0,)
 
     def __post_init__(self):
-        for t in self.terrains:
+        # sequences of names and of numbers: a string is not read as its letters, nor is a
+        # single number taken for a sequence (dwells=4.0)
+        terrains = check_names(self.terrains, "terrains", what="terrain names")
+        for t in terrains:
             check_terrain(t)
-        if len(set(self.terrains)) < 2:
+        if len(set(terrains)) < 2:
             raise ValueError(f"terrains needs at least 2 distinct terrains, got {self.terrains}")
-        for g in self.named_gaits:
-            if g not in GAITS:
-                raise ValueError(f"unknown gait {g!r} in named_gaits; known: {', '.join(GAITS)}")
+        names = check_names(self.named_gaits, "named_gaits", tuple(GAITS), what="gait names")
+        dwells = check_vector(self.dwells, "dwells", minimum=0.0, maximum=600.0,
+                              hint="the switching controller's dwell times (s)")  # fmt: skip
+        for k, v in (("terrains", terrains), ("named_gaits", names), ("dwells", dwells)):
+            object.__setattr__(self, k, v)
         if DEFAULT_GAIT not in self.named_gaits:
             raise ValueError(f"named_gaits must contain the default gait {DEFAULT_GAIT!r}")
         for k in ("initial", "parents", "children", "seeds", "courses", "course_patches",
@@ -109,8 +114,6 @@ class GaitBudget:
         check_count(self.candidates, "candidates", 2)
         for k in ("search_duration", "duration", "piece"):
             check_number(getattr(self, k), k, 1.0, 600.0)
-        for d in self.dwells:
-            check_number(d, "dwells", 0.0, 600.0)
         if self.piece > self.duration + SETTLE:
             raise ValueError(f"piece ({self.piece} s) must fit in a walk ({self.duration} s)")
 

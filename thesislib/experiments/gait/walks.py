@@ -29,7 +29,7 @@ from ...config import data_dir
 from ...robot.gaits import Gait, get_gait
 from ...robot.servo import SERVO
 from ...sim import REALISTIC_OPTIONS, RunOptions, model_hash
-from ...sim.course import FOOTPRINT_RADIUS, CourseLayout, Patch
+from ...sim.course import FOOTPRINT_RADIUS, MAX_DURATION, CourseLayout, Patch
 from ...sim.walk import simulate_courses
 from ...terrains import TERRAIN_NAMES, check_terrain
 from ..online.data import EXTRA_NOISE_SCALE, RealisticRuns, noised_extras
@@ -81,6 +81,11 @@ def walk_layout(
     """One square patch of ``terrain`` centred on the start, ``speed x duration`` plus the
     footprint from the start to every edge."""
     check_terrain(terrain)
+    # checked here, before the patch is sized from them (else a bad value reads as bad bounds)
+    duration = check_number(duration, "duration", maximum=MAX_DURATION, above=0.0,
+                            hint="seconds of walking")  # fmt: skip
+    speed = check_number(speed, "speed", above=0.0, hint="the fastest the patch allows (m/s)")
+    heading = check_number(heading, "heading", hint="radians")
     reach = speed * duration + FOOTPRINT_RADIUS + 0.1
     return CourseLayout((Patch(terrain, -reach, reach, -reach, reach),), (0.0, 0.0), heading,
                         duration)  # fmt: skip
@@ -110,6 +115,7 @@ def walk_metrics(run, settle: float = SETTLE) -> dict:
     |torque| at the ticks).
     """
     n = len(run.truth)
+    settle = check_number(settle, "settle", minimum=0.0, hint="seconds not counted at the start")
     skip = int(round(settle / TICK))
     if not 0 <= skip < n - 1:
         raise ValueError(f"settle ({settle} s) must leave at least 2 ticks of a {n}-tick walk")

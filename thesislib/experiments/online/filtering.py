@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...checks import check_array, check_count, check_number
+
 __all__ = [
     "HAZARD_PER_MIN",
     "TICK",
@@ -88,41 +90,57 @@ class TerrainFilter:
     Attributes
     ----------
     belief_ : ndarray, shape (n_classes,)
-        The current belief (uniform until the first update).
+        The current belief (uniform until the first update). One set from outside must be a
+        distribution (finite, >= 0, summing to 1): anything else is a ``ValueError`` naming it,
+        when set or, for one changed in place, at the next :meth:`update`.
     """
 
     def __init__(self, n_classes: int, hazard: float, evidence: float = 1.0, floor: float = 1e-3):
-        if isinstance(n_classes, bool) or int(n_classes) != n_classes or n_classes < 2:
-            raise ValueError(f"n_classes must be an integer >= 2, got {n_classes!r}")
-        for name, v, lo, hi in (("hazard", hazard, 0.0, 1.0), ("floor", floor, 0.0, 1.0)):
-            if not isinstance(v, int | float | np.number) or not (lo < float(v) < hi):
-                raise ValueError(f"{name} must be strictly between {lo} and {hi}, got {v!r}")
-        if not isinstance(evidence, int | float | np.number) or not 0.0 < float(evidence) <= 1.0:
-            raise ValueError(f"evidence must be in (0, 1], got {evidence!r}")
-        self.n_classes = int(n_classes)
-        self.hazard = float(hazard)
-        self.evidence = float(evidence)
-        self.floor = float(floor)
+        self.n_classes = check_count(n_classes, "n_classes", 2, hint="the classifier's classes")
+        self.hazard = check_number(hazard, "hazard", above=0.0, below=1.0,
+                                   hint="the switching probability per tick")  # fmt: skip
+        self.evidence = check_number(evidence, "evidence", maximum=1.0, above=0.0)
+        self.floor = check_number(floor, "floor", above=0.0, below=1.0)
         self.reset()
 
     def reset(self) -> None:
-        self.belief_ = np.full(self.n_classes, 1.0 / self.n_classes)
+        self._belief = np.full(self.n_classes, 1.0 / self.n_classes)
+
+    @property
+    def belief_(self) -> np.ndarray:
+        return self._belief
+
+    @belief_.setter
+    def belief_(self, value) -> None:
+        """A belief set from outside must be a distribution over the classes (checked here)."""
+        b = check_array(value, "belief_", shape=(self.n_classes,), minimum=0.0,
+                        hint="a probability per class")  # fmt: skip
+        if not abs(float(b.sum()) - 1.0) <= 1e-6:
+            raise ValueError(
+                f"belief_ must sum to 1 (a probability per class), got sum {float(b.sum())!r}"
+            )
+        self._belief = b.copy()
 
     def update(self, outputs) -> np.ndarray:
         """One tick: predict with the hazard, weigh by ``outputs`` (n_classes,), renormalise.
         Returns the belief (a view; copy it to keep it)."""
         p = outputs
         if type(p) is not np.ndarray or p.dtype != np.float64:
-            p = np.asarray(p, dtype=float)
+            p = check_array(p, "outputs", shape=(self.n_classes,))
         if p.shape != (self.n_classes,):
             raise ValueError(f"outputs must have shape ({self.n_classes},), got {p.shape}")
         total = _sum(p)  # the ufuncs' reduce: a third of .sum()'s call overhead on 14 values
         if not (_min(p) >= 0.0 and total < np.inf):  # NaN fails both comparisons
-            what = "finite" if not np.isfinite(p).all() else ">= 0"
+            if not np.isfinite(p).all():
+                what = "finite"
+            elif _min(p) < 0.0:
+                what = ">= 0"
+            else:
+                what = "small enough to sum to a finite number (scores, not huge values)"
             raise ValueError(f"outputs must be {what}, got {p}")
-        h, n = self.hazard, self.n_classes
+        b, h, n = self._belief, self.hazard, self.n_classes
         # prior (1 - h) b + h (1 - b) / (n - 1), as one scale and one shift
-        post = self.belief_ * (1.0 - h - h / (n - 1))
+        post = b * (1.0 - h - h / (n - 1))
         post += h / (n - 1)
         # likelihood max(p / sum, floor) ** evidence; the constant 1 / sum ** evidence cancels
         # in the normalisation, so the outputs are floored at floor x sum instead
@@ -130,8 +148,14 @@ class TerrainFilter:
         if self.evidence != 1.0:
             np.power(like, self.evidence, out=like)
         post *= like
-        post *= 1.0 / _sum(post)
-        self.belief_ = post
+        norm = _sum(post)
+        if not (0.0 < norm < np.inf and _min(b) >= 0.0):  # a NaN or negative belief_ (in place)
+            raise ValueError(
+                f"belief_ must be a probability per class (finite, >= 0, summing to 1), got "
+                f"{b}; call reset() to start from the uniform belief"
+            )
+        post *= 1.0 / norm
+        self._belief = post
         return post
 
     def filter(self, outputs) -> np.ndarray:

@@ -315,13 +315,14 @@ def record_gait(
     The file is written atomically (:func:`~thesislib.viz.recording.rrd.recording`): two calls
     writing the same ``path`` at once both succeed and leave one whole recording.
     """
+    path = check_rrd_path(path)  # first: a folder that cannot be written fails at once
+
     import mujoco
     import rerun as rr
 
     from ...sim import DROP_REASONS, SENSOR_NAMES, simulate_run
     from ...terrains import FEATURE_NAMES
 
-    path = check_rrd_path(path)
     traj = simulate_run(terrain, terrain_noise, seed=seed, run=run)
     res = traj.result
     if res.dropped:

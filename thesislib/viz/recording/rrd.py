@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...checks import check_folder_path
+from ...checks import check_writable_folder
 from ...outputs import record_output
 from ...store import atomic_path
 
@@ -90,7 +90,8 @@ _LEGEND_MARGIN_PX = 24  # the legend box's padding and its gap to the frame
 def check_rrd_path(path: str | Path) -> Path:
     """``path`` as a ``Path`` to write a recording to; an existing folder raises
     ``IsADirectoryError``, a folder of it (or above) that is a regular file
-    ``NotADirectoryError`` (before anything is computed or written)."""
+    ``NotADirectoryError``, a folder this process cannot write to ``PermissionError`` (before
+    anything is computed or written)."""
     if not isinstance(path, str | os.PathLike):
         raise TypeError(f"path must be a file path, got {type(path).__name__} {path!r:.80}")
     path = Path(path)
@@ -99,7 +100,8 @@ def check_rrd_path(path: str | Path) -> Path:
             f"cannot write the recording {path}: it is a folder; give a file name such as "
             f"{path / 'recording.rrd'}"
         )
-    check_folder_path(path.parent, f"the folder of the recording {path.name}")
+    # tried with a file now: a read-only folder fails before the run is simulated, by name
+    check_writable_folder(path.parent, f"the folder of the recording {path.name}")
     return path
 
 
