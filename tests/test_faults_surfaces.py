@@ -26,7 +26,13 @@ import pytest
 from thesislib import store
 from thesislib.experiments.gait.budget import GAIT_BUDGETS
 from thesislib.experiments.gait.walks import walk_layout, walk_metrics
-from thesislib.experiments.online.filtering import TerrainFilter
+from thesislib.experiments.gait.search import make_gait
+from thesislib.experiments.online.filtering import (
+    TerrainFilter,
+    debounce,
+    evidence_weight,
+    majority,
+)
 from thesislib.robot.gaits import GAITS
 from thesislib.robot.servo import SERVO, ServoDatasheet, beyond_envelope, servo_power
 
@@ -100,6 +106,21 @@ def test_a_belief_changed_in_place_is_checked_on_update(bad):
         f.update([0.4, 0.3, 0.2, 0.1])
     f.reset()
     assert np.isfinite(f.update([0.4, 0.3, 0.2, 0.1])).all()
+
+
+@pytest.mark.parametrize(
+    "call, match",
+    [
+        (lambda: evidence_weight(None), r"window_ticks must be a finite number >= 1, got None"),
+        (lambda: debounce(np.array([1, 1, 2]), "3"), r"k must be a finite number >= 1, got '3'"),
+        (lambda: majority(np.array([1, 1, 2]), 2.5), r"window must be a positive integer, got 2.5"),
+        (lambda: make_gait(True, 0.3, 0.3, "tripod"),
+         r"frequency must be a finite number in \[0.6, 2.5\], got True \(a bool"),
+    ],
+)  # fmt: skip
+def test_the_decision_rules_and_the_gait_space_refuse_what_is_no_count_or_number(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
 
 
 DATASHEET = {"name": "test servo", "source": "a datasheet", "voltage": 12.0, "stall_torque": 4.0,

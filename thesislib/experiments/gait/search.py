@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from ...checks import check_type
+from ...checks import check_number, check_type
 from ...robot.gaits import GAITS, TETRAPOD_OFFSETS, TRIPOD_OFFSETS, WAVE_OFFSETS, Gait
 from ...terrains import TERRAIN_NAMES
 from .budget import DEFAULT_GAIT, SEARCH_SEED, GaitBudget
@@ -81,13 +81,10 @@ def make_gait(frequency: float, p1: float, p2: float, pattern: str) -> Gait:
     if pattern not in PATTERNS:
         raise ValueError(f"unknown pattern {pattern!r}; known: {', '.join(PATTERNS)}")
     vals = {"frequency": frequency, "p1": p1, "p2": p2}
-    for k, v in vals.items():
+    for k, v in vals.items():  # (a bool is no number: frequency=True is not 1)
         lo, hi = SPACE[k]
-        if not (isinstance(v, int | float | np.number) and np.isfinite(v) and lo <= v <= hi):
-            raise ValueError(
-                f"{k} must be a finite number in [{lo}, {hi}] (the searched gait space; the CPG "
-                f"oscillates for frequency >= 0.6), got {v!r}"
-            )
+        check_number(v, k, lo, hi, hint="the searched gait space; the CPG oscillates for "
+                     "frequency >= 0.6")  # fmt: skip
     f, a, b = (round(float(vals[k]), 2) for k in ("frequency", "p1", "p2"))
     return Gait(f"{pattern}-f{f:.2f}-a{a:.2f}-l{b:.2f}", f, a, b, PATTERNS[pattern])
 

@@ -64,11 +64,18 @@ def hazard_per_tick(per_minute: float, tick: float = TICK) -> float:
     return h
 
 
+def _positive_integer(value, name: str) -> int:
+    """``value`` as an int >= 1 (an integral float such as 3.0 too), else a ``ValueError``
+    naming ``name`` (None, strings, bools, NaN, 2.5)."""
+    v = check_number(value, name, minimum=1.0)
+    if not v.is_integer():
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(v)
+
+
 def evidence_weight(window_ticks: int) -> float:
     """``1 / window_ticks``: each tick's data counted once across the overlapping windows."""
-    if isinstance(window_ticks, bool) or int(window_ticks) != window_ticks or window_ticks < 1:
-        raise ValueError(f"window_ticks must be a positive integer, got {window_ticks!r}")
-    return 1.0 / int(window_ticks)
+    return 1.0 / _positive_integer(window_ticks, "window_ticks")
 
 
 _sum, _min = np.add.reduce, np.minimum.reduce
@@ -195,8 +202,7 @@ def debounce(pred, k: int = 3) -> np.ndarray:
     """Hold the decision until ``k`` equal winners in a row name another class (-1 before the
     first run of ``k``)."""
     pred = _check_pred(pred)
-    if isinstance(k, bool) or int(k) != k or k < 1:
-        raise ValueError(f"k must be a positive integer, got {k!r}")
+    k = _positive_integer(k, "k")
     out = np.full(len(pred), -1, dtype=int)
     cur, run, last = -1, 0, None
     for i, p in enumerate(pred):
@@ -212,8 +218,7 @@ def majority(pred, window: int = 10) -> np.ndarray:
     """The most frequent winner of the last ``window`` ticks (ties: the most recent of them;
     -1 ticks ignored; -1 while there is none)."""
     pred = _check_pred(pred)
-    if isinstance(window, bool) or int(window) != window or window < 1:
-        raise ValueError(f"window must be a positive integer, got {window!r}")
+    window = _positive_integer(window, "window")
     out = np.full(len(pred), -1, dtype=int)
     for i in range(len(pred)):
         w = pred[max(0, i - window + 1) : i + 1]
