@@ -25,8 +25,8 @@ import pytest
 
 from thesislib import store
 from thesislib.experiments.gait.budget import GAIT_BUDGETS
-from thesislib.experiments.gait.walks import walk_layout, walk_metrics
 from thesislib.experiments.gait.search import make_gait
+from thesislib.experiments.gait.walks import walk_layout, walk_metrics
 from thesislib.experiments.online.filtering import (
     TerrainFilter,
     debounce,
