@@ -174,6 +174,28 @@ def test_a_killed_runner_takes_its_job_kernel_and_workers_with_it(folders, sig):
         assert "time.sleep" not in executed.read_text()
 
 
+def test_a_killed_runner_takes_a_running_stage_and_its_workers_with_it(folders):
+    tmp, env = folders
+    nb = tmp / "nb" / "03_stage.py"
+    header = "# ---\n# jupyter:\n#   thesis:\n#     needs: [sweep]\n# ---\n\n"
+    nb.write_text(header + NOTEBOOK.format(work="", content="after the sweep"))
+    proc = _runner(env, nb, tmp / "build" / "notebooks")
+
+    def stage_working():
+        family = _tree(proc.pid)
+        cmds = [_cmd(p) for p in family]
+        stage = any("runner.job stage sweep" in c for c in cmds)
+        return family if stage and sum("spawn_main" in c for c in cmds) >= 2 else None
+
+    family = _wait_for("the sweep stage and its two pool workers", stage_working, 120)
+    _kill_and_check(proc, signal.SIGKILL, family)
+    folder = tmp / "data" / "sim" / "quick"
+    stored = {p: _sha(p) for p in folder.iterdir() if p.is_file()} if folder.is_dir() else {}
+    time.sleep(1.0)
+    assert ({p: _sha(p) for p in folder.iterdir() if p.is_file()} if stored else {}) == stored
+    assert not (tmp / "figures" / "lifetime_table.csv").exists()
+
+
 def _claimed_job(env, nb: Path, out: Path, run_id: str) -> subprocess.Popen:
     """A job of an older run, started by hand: nothing watches or kills it."""
     job_env = {**env, "THESIS_RUN_DIR": str(out / ".runs"), "THESIS_RUN_ID": run_id}

@@ -145,3 +145,13 @@ def test_a_worker_that_re_imports_an_unguarded_script_under_the_lock_fails_by_na
     assert r.returncode == 0 and seconds < 60, r.stderr[-3000:]
     assert "child exit code 1" in r.stdout
     assert "MainGuardError" in r.stderr and 'if __name__ == "__main__":' in r.stderr
+
+
+def test_a_local_dask_cluster_from_standard_input(env, tmp_path):
+    code = textwrap.dedent("""
+        from thesislib.executor import get_executor, noop
+        with get_executor(workers=2, verbose=False) as ex:
+            print("results", list(ex.map(noop, [4, 5, 6], progress=False)))
+    """)  # fmt: skip
+    r, _ = _python(["-"], env, tmp_path, stdin=code)
+    assert r.returncode == 0 and "results [4, 5, 6]" in r.stdout, r.stderr[-3000:]

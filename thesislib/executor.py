@@ -51,6 +51,7 @@ from .processes import (
     check_main_task,
     check_not_bootstrapping,
     defined_in_main,
+    install_preparation_hook,
     unguarded_main_call,
     watch_parent,
     worker_context,
@@ -448,6 +449,7 @@ def get_executor(
     else:
         from distributed import Client, LocalCluster
 
+        install_preparation_hook()  # (a main module without a file: its workers skip it)
         cluster = LocalCluster(
             n_workers=workers,
             threads_per_worker=1,

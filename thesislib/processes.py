@@ -45,6 +45,7 @@ __all__ = [
     "descendants",
     "kill_descendants",
     "worker_context",
+    "install_preparation_hook",
     "main_importable",
     "check_not_bootstrapping",
     "unguarded_main_call",
@@ -167,7 +168,7 @@ def main_importable() -> bool:
     return path is None or os.path.isfile(path)
 
 
-def _install_preparation_hook() -> None:
+def install_preparation_hook() -> None:
     """Wrap ``multiprocessing.spawn.get_preparation_data`` (once): the data a spawned child
     prepares itself with names no main module when the process is one of the executor's
     workers, or when the main module cannot be imported at all (it would only crash there)."""
@@ -209,7 +210,7 @@ def worker_context(import_main: bool = False):
     (needed only for a task function defined in the main script)."""
     from multiprocessing import get_context
 
-    _install_preparation_hook()
+    install_preparation_hook()
     return get_context("spawn") if import_main else WorkerContext()
 
 
