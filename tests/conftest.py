@@ -75,3 +75,24 @@ def check_links():
     """``check_links(index)``: assert that every link of the HTML report at ``index``
     resolves; returns the pages visited."""
     return _check_links
+
+
+def _obey_file_modes():
+    """Drop root's overrides of file modes (CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH, CAP_FOWNER)
+    from this process's bounding set: a child started with it as ``preexec_fn`` cannot write a
+    read-only folder even as root."""
+    import ctypes
+
+    if os.geteuid() != 0:
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    for cap in (1, 2, 3):
+        if libc.prctl(24, cap, 0, 0, 0) != 0:  # PR_CAPBSET_DROP
+            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP)")
+
+
+@pytest.fixture
+def obey_file_modes():
+    """``preexec_fn`` for a child process that obeys file modes even as root (tests of
+    read-only folders)."""
+    return _obey_file_modes

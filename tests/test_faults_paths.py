@@ -133,18 +133,7 @@ def test_the_recordings_command_line_refuses_an_out_that_is_a_file(plain, capsys
 # ---- read-only data folders -------------------------------------------------------------------
 
 
-def _drop_root_overrides():  # preexec_fn: the child obeys file modes even as root
-    import ctypes
-
-    if os.geteuid() != 0:
-        return
-    libc = ctypes.CDLL(None, use_errno=True)
-    for cap in (1, 2, 3):  # CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH, CAP_FOWNER
-        if libc.prctl(24, cap, 0, 0, 0) != 0:  # PR_CAPBSET_DROP
-            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP)")
-
-
-def _read_only(tmp_path, data, code: str) -> subprocess.CompletedProcess:
+def _read_only(tmp_path, data, code: str, preexec) -> subprocess.CompletedProcess:
     """Run ``code`` with ``$THESIS_DATA_DIR`` a copy of ``data`` that nobody may write."""
     ro = tmp_path / "ro"
     shutil.copytree(data, ro)
@@ -154,7 +143,7 @@ def _read_only(tmp_path, data, code: str) -> subprocess.CompletedProcess:
     try:
         r = subprocess.run(
             [sys.executable, "-c", textwrap.dedent(code)], env=env, capture_output=True,
-            text=True, preexec_fn=_drop_root_overrides, timeout=300,
+            text=True, preexec_fn=preexec, timeout=300,
         )  # fmt: skip
     finally:
         for p in [ro, *ro.rglob("*")]:
@@ -186,7 +175,7 @@ def stored(tmp_path_factory):
     return data
 
 
-def test_a_read_only_data_folder_can_be_read(tmp_path, stored):
+def test_a_read_only_data_folder_can_be_read(tmp_path, stored, obey_file_modes):
     r = _read_only(
         tmp_path,
         stored,
@@ -212,11 +201,14 @@ def test_a_read_only_data_folder_can_be_read(tmp_path, stored):
         sim.generate_sweep(sc, terrains=("mud",), noise_levels=(0.0,), progress=False)
         print("read", got)
         """,
+        obey_file_modes,
     )
     assert r.returncode == 0 and "read 42" in r.stdout, r.stderr[-2000:]
 
 
-def test_computing_into_a_read_only_folder_names_it_before_any_work(tmp_path, stored):
+def test_computing_into_a_read_only_folder_names_it_before_any_work(
+    tmp_path, stored, obey_file_modes
+):
     r = _read_only(
         tmp_path,
         stored,
@@ -233,6 +225,7 @@ def test_computing_into_a_read_only_folder_names_it_before_any_work(tmp_path, st
         except PermissionError as err:
             print("PermissionError:", err)
         """,
+        obey_file_modes,
     )
     assert r.returncode == 0, r.stderr[-2000:]
     assert "PermissionError:" in r.stdout and "results" in r.stdout

@@ -269,19 +269,10 @@ def test_numpy_numbers_in_metadata_are_stored_as_numbers(tmp_path):
 # ---- a recording folder that cannot be written ------------------------------------------------
 
 
-def _drop_root_overrides():  # preexec_fn: the child obeys file modes even as root
-    import ctypes
-
-    if os.geteuid() != 0:
-        return
-    libc = ctypes.CDLL(None, use_errno=True)
-    for cap in (1, 2, 3):  # CAP_DAC_OVERRIDE, CAP_DAC_READ_SEARCH, CAP_FOWNER
-        if libc.prctl(24, cap, 0, 0, 0) != 0:  # PR_CAPBSET_DROP
-            raise OSError(ctypes.get_errno(), "prctl(PR_CAPBSET_DROP)")
-
-
 @pytest.mark.parametrize("target", ["gait.rrd", "sub/deeper/gait.rrd"])
-def test_a_recording_into_a_read_only_folder_fails_at_once_by_name(tmp_path, target):
+def test_a_recording_into_a_read_only_folder_fails_at_once_by_name(
+    tmp_path, target, obey_file_modes
+):
     ro = tmp_path / "ro"
     ro.mkdir()
     ro.chmod(0o555)
@@ -296,7 +287,7 @@ def test_a_recording_into_a_read_only_folder_fails_at_once_by_name(tmp_path, tar
     """
     try:
         r = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
-                           text=True, timeout=120, preexec_fn=_drop_root_overrides)  # fmt: skip
+                           text=True, timeout=120, preexec_fn=obey_file_modes)  # fmt: skip
     finally:
         ro.chmod(0o755)
     assert r.returncode == 0, r.stderr[-2000:]

@@ -331,11 +331,9 @@ def check_folder_path(path, what: str = "folder") -> Path:
     blocking = _blocking_file(path)
     if blocking is not None:
         inside = "" if blocking == path else f" (its parent {blocking} is one)"
+        why = f"{blocking} is a regular file{inside}; give a folder path"
         raise NotADirectoryError(
-            errno.ENOTDIR,
-            f"{what} {path} cannot be a folder: {blocking} is a regular file{inside}; "
-            "give a folder path",
-            str(path),
+            errno.ENOTDIR, f"{what} {path} cannot be a folder: {why}", str(path)
         )
     return path
 
@@ -402,11 +400,9 @@ def check_writable_folder(path, what: str = "folder") -> Path:
         if err.errno not in (errno.EACCES, errno.EPERM, errno.EROFS):
             raise
         where = "" if probe_in == path else f" (it would be made in {probe_in})"
+        why = f"{err.strerror}; give a folder this process may write to"
         raise PermissionError(
-            err.errno,
-            f"cannot write {what} {path}{where}: {err.strerror}; give a folder this process "
-            "may write to",
-            str(path),
+            err.errno, f"cannot write {what} {path}{where}: {why}", str(path)
         ) from None
     os.close(fd)
     os.unlink(probe)
