@@ -285,6 +285,10 @@ class LocalExecutor(Executor):
             except (KeyboardInterrupt, SystemExit):
                 _stop_pool(import_main)  # interrupted: stop the tasks now, do not wait for them
                 raise
+            except GeneratorExit:  # the caller stopped reading (its error, or a break)
+                if any(f.running() for f in pending):
+                    _stop_pool(import_main)  # (else the interpreter's exit waits for them)
+                raise
             finally:
                 for fut in pending:
                     fut.cancel()
