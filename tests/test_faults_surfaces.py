@@ -145,7 +145,7 @@ def test_a_servo_datasheet_refuses_what_is_no_number(field, value, error, match)
 
 def test_a_servo_datasheet_takes_numpy_numbers():
     s = ServoDatasheet(**{**DATASHEET, "voltage": np.float32(12.0), "stall_current": np.int32(2)})
-    assert s.voltage == 12.0 and type(s.voltage) is float and s.resistance == 6.0
+    assert s.voltage == 12.0 and s.resistance == 6.0
 
 
 @pytest.mark.parametrize("servo", ["Dynamixel EX-106+", 18.5, {"voltage": 18.5}])

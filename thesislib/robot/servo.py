@@ -93,10 +93,8 @@ class ServoDatasheet:
         check_type(self.name, "a servo's name", str, "a string")
         check_type(self.source, f"servo {self.name!r}: source", str, "a string (where published)")
         for k in ("voltage", "stall_torque", "stall_current", "no_load_speed"):
-            v = check_number(getattr(self, k), f"servo {self.name!r}: {k}", above=0.0)
-            object.__setattr__(self, k, v)
-        v = check_number(self.standby_current, f"servo {self.name!r}: standby_current", 0.0)
-        object.__setattr__(self, "standby_current", v)
+            check_number(getattr(self, k), f"servo {self.name!r}: {k}", above=0.0)
+        check_number(self.standby_current, f"servo {self.name!r}: standby_current", 0.0)
 
     @property
     def resistance(self) -> float:
