@@ -100,11 +100,9 @@ class GaitBudget:
             check_terrain(t)
         if len(set(terrains)) < 2:
             raise ValueError(f"terrains needs at least 2 distinct terrains, got {self.terrains}")
-        names = check_names(self.named_gaits, "named_gaits", tuple(GAITS), what="gait names")
-        dwells = check_vector(self.dwells, "dwells", minimum=0.0, maximum=600.0,
-                              hint="the switching controller's dwell times (s)")  # fmt: skip
-        for k, v in (("terrains", terrains), ("named_gaits", names), ("dwells", dwells)):
-            object.__setattr__(self, k, v)
+        check_names(self.named_gaits, "named_gaits", tuple(GAITS), what="gait names")
+        check_vector(self.dwells, "dwells", minimum=0.0, maximum=600.0,
+                     hint="the switching controller's dwell times (s)")  # fmt: skip
         if DEFAULT_GAIT not in self.named_gaits:
             raise ValueError(f"named_gaits must contain the default gait {DEFAULT_GAIT!r}")
         for k in ("initial", "parents", "children", "seeds", "courses", "course_patches",
