@@ -82,10 +82,9 @@ def walk_layout(
     footprint from the start to every edge."""
     check_terrain(terrain)
     # checked here, before the patch is sized from them (else a bad value reads as bad bounds)
-    duration = check_number(duration, "duration", maximum=MAX_DURATION, above=0.0,
-                            hint="seconds of walking")  # fmt: skip
-    speed = check_number(speed, "speed", above=0.0, hint="the fastest the patch allows (m/s)")
-    heading = check_number(heading, "heading", hint="radians")
+    check_number(duration, "duration", maximum=MAX_DURATION, above=0.0, hint="seconds of walking")
+    check_number(speed, "speed", above=0.0, hint="the fastest the patch allows (m/s)")
+    check_number(heading, "heading", hint="radians")
     reach = speed * duration + FOOTPRINT_RADIUS + 0.1
     return CourseLayout((Patch(terrain, -reach, reach, -reach, reach),), (0.0, 0.0), heading,
                         duration)  # fmt: skip
