@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from . import store
+from .checks import check_type
 from .config import ROOT, data_dir
 from .robot.sensors import SENSOR_NAMES
 from .terrains import TERRAIN_NAMES
@@ -271,6 +272,7 @@ def load_thesis_runs(level: str = "no_noise", *, include_tiles: bool = False) ->
         get it).
     """
     check_level(level)
+    check_type(include_tiles, "include_tiles", bool | np.bool_, "True or False")
     name = f"thesis_runs_{level}.npz"
     path = _find(name)
     if path is None:
