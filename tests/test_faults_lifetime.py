@@ -91,6 +91,12 @@ def _kill_and_check(proc: subprocess.Popen, sig: int, family: list[int]) -> floa
     return time.monotonic() - t0
 
 
+def _as_from_a_terminal() -> None:
+    """``preexec_fn``: SIGINT as a terminal's Ctrl-C finds it (a pytest-xdist worker, like a
+    shell's background job, ignores it, and the child would inherit that)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _sha(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
@@ -130,6 +136,7 @@ def _runner(env, nb: Path, out: Path) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "thesislib.runner", str(nb), "--out", str(out), "--no-report"],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        preexec_fn=_as_from_a_terminal,
     )  # fmt: skip
 
 
@@ -252,6 +259,7 @@ def test_a_killed_sweep_leaves_no_workers_and_only_whole_chunks(folders, sig):
     proc = subprocess.Popen(
         [sys.executable, "-m", "thesislib.sim", "--no-progress"], env=env,
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+        preexec_fn=_as_from_a_terminal,
     )  # fmt: skip
     folder = tmp / "data" / "sim" / "quick"
 

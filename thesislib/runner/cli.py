@@ -193,7 +193,8 @@ def _run_environment(out: Path | None):
     previous = {}
     with contextlib.suppress(ValueError):  # (not the main thread: left alone)
         for sig in (signal.SIGINT, signal.SIGTERM):
-            previous[sig] = signal.signal(sig, interrupt)
+            if signal.getsignal(sig) is not signal.SIG_IGN:  # (ignored, e.g. by nohup: kept so)
+                previous[sig] = signal.signal(sig, interrupt)
     try:
         yield folder, run_id
     finally:

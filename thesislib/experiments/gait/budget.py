@@ -100,7 +100,9 @@ class GaitBudget:
             check_terrain(t)
         if len(set(terrains)) < 2:
             raise ValueError(f"terrains needs at least 2 distinct terrains, got {self.terrains}")
-        check_names(self.named_gaits, "named_gaits", tuple(GAITS), what="gait names")
+        for g in check_names(self.named_gaits, "named_gaits", what="gait names"):
+            if g not in GAITS:
+                raise ValueError(f"unknown gait {g!r} in named_gaits; known: {', '.join(GAITS)}")
         check_vector(self.dwells, "dwells", minimum=0.0, maximum=600.0,
                      hint="the switching controller's dwell times (s)")  # fmt: skip
         if DEFAULT_GAIT not in self.named_gaits:
