@@ -14,7 +14,9 @@ second process waits for the first one's result instead of computing it again. A
 entry is read without the lock, so a read-only (or shared) data folder can be read; computing
 an entry there raises ``PermissionError`` naming the folder before any work. A target whose
 folder (or one above it) is a regular file raises ``NotADirectoryError`` naming it, before
-anything is written (:func:`thesislib.checks.ensure_folder`).
+anything is written (:func:`thesislib.checks.ensure_folder`). An entry computed on a physics
+profile other than lpzrobots' (the configuration names it, :func:`config_physics`) records it, and
+is refused, naming both profiles, when it is read as another profile's.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ __all__ = [
     "fingerprint",
     "arrays_hash",
     "entry_key",
+    "config_physics",
     "entry_path",
     "save_entry",
     "load_entry",
@@ -276,6 +279,33 @@ def entry_key(stage: str, version: int, config: Any, inputs: Mapping[str, Any] |
     return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()
 
 
+DEFAULT_PHYSICS = "lpzrobots"
+
+
+def config_physics(config: Any) -> str:
+    """The physics profile a configuration names: the value of a ``physics`` entry anywhere in
+    it (e.g. :class:`~thesislib.sim.batch.RunOptions` of a field profile, or their ``asdict``),
+    else ``"lpzrobots"``, the default profile (whose configurations name none). Two different
+    profiles in one configuration raise ``ValueError``."""
+    found = set()
+
+    def walk(obj):
+        if isinstance(obj, dict):
+            v = obj.get("physics")
+            if isinstance(v, str):
+                found.add(v)
+            for x in obj.values():
+                walk(x)
+        elif isinstance(obj, list):
+            for x in obj:
+                walk(x)
+
+    walk(_canonical(config))
+    if len(found) > 1:
+        raise ValueError(f"a configuration names two physics profiles: {sorted(found)}")
+    return found.pop() if found else DEFAULT_PHYSICS
+
+
 def entry_path(folder: str | Path, name: str, key: str) -> Path:
     """``<folder>/<name>-<key[:16]>.npz`` (its metadata is the ``.json`` beside it)."""
     if not re.fullmatch(r"[A-Za-z0-9_.+-]+", name):
@@ -288,11 +318,20 @@ def _seal(doc: dict) -> str:
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
 
-def save_entry(path: str | Path, entry: Entry, *, stage: str, key: str, version: int) -> Path:
+def save_entry(
+    path: str | Path,
+    entry: Entry,
+    *,
+    stage: str,
+    key: str,
+    version: int,
+    physics: str = DEFAULT_PHYSICS,
+) -> Path:
     """Write ``entry`` as ``path`` (npz) + ``path.with_suffix('.json')``, atomically each.
 
-    The json holds the stage, key, version, the arrays' content hash and the metadata, sealed
-    by a hash over all of it; the npz is written first, so a json always describes a whole npz.
+    The json holds the stage, key, version, the arrays' content hash and the metadata (and the
+    physics profile, when not lpzrobots'), sealed by a hash over all of it; the npz is written
+    first, so a json always describes a whole npz.
     """
     path = Path(path)
     buf = io.BytesIO()
@@ -308,6 +347,8 @@ def save_entry(path: str | Path, entry: Entry, *, stage: str, key: str, version:
         "npz_sha256": hashlib.sha256(data).hexdigest(),
         "meta": json.loads(json.dumps(entry.meta, allow_nan=True)),
     }
+    if physics != DEFAULT_PHYSICS:  # (absent for lpzrobots: its entries' bytes unchanged)
+        doc["physics"] = physics
     doc["seal"] = _seal(doc)
     atomic_write(path, lambda fh: fh.write(data))
     atomic_write_text(path.with_suffix(".json"), json.dumps(doc, indent=1))
@@ -315,17 +356,24 @@ def save_entry(path: str | Path, entry: Entry, *, stage: str, key: str, version:
 
 
 def load_entry(
-    path: str | Path, *, stage: str, key: str | None = None, version: int | None = None
+    path: str | Path,
+    *,
+    stage: str,
+    key: str | None = None,
+    version: int | None = None,
+    physics: str | None = None,
 ) -> Entry:
-    """Read an entry written by :func:`save_entry`, checking everything it claims.
+    """Read an entry written by :func:`save_entry`, checking everything it claims (with
+    ``physics``, also that it was computed on that physics profile).
 
     Raises
     ------
     FileNotFoundError
         If the npz or its json is missing.
     StoreError
-        If either is unreadable, foreign (another format or stage), stale (another key or
-        version), edited (the seal does not match) or corrupt (the arrays do not match).
+        If either is unreadable, foreign (another format or stage, or another physics profile
+        than ``physics``: the message names both), stale (another key or version), edited (the
+        seal does not match) or corrupt (the arrays do not match).
     """
     path = Path(path)
     js = path.with_suffix(".json")
@@ -344,6 +392,12 @@ def load_entry(
         raise StoreError(f"{js} holds a {doc.get('stage')!r} result, not {stage!r}")
     if doc.get("seal") != _seal(doc):
         raise StoreError(f"{js} was edited after it was written (its seal does not match)")
+    stored = doc.get("physics", DEFAULT_PHYSICS)
+    if physics is not None and stored != physics:
+        raise StoreError(
+            f"{js} holds a result of the {stored!r} physics profile, not of {physics!r}: "
+            "results of one profile are never read as another's"
+        )
     if key is not None and doc.get("key") != key:
         raise StoreError(f"{js} is stale: it was made from another configuration or input")
     if version is not None and doc.get("version") != version:
@@ -408,18 +462,21 @@ def cached(
     """
     key = entry_key(stage, version, config, inputs)
     path = entry_path(folder, name, key)
+    physics = config_physics(config)
     if not refresh and path.exists() and path.with_suffix(".json").exists():
         # a valid entry needs no lock (entries are replaced atomically): read-only folders work
         try:
-            return decode(load_entry(path, stage=stage, key=key, version=version))
+            return decode(load_entry(path, stage=stage, key=key, version=version, physics=physics))
         except (StoreError, KeyError, ValueError, OSError):
             pass  # damaged, or being replaced: checked again under the lock
     with file_lock(path):
         if not refresh and path.exists() and path.with_suffix(".json").exists():
             try:
-                return decode(load_entry(path, stage=stage, key=key, version=version))
+                return decode(
+                    load_entry(path, stage=stage, key=key, version=version, physics=physics)
+                )
             except (StoreError, KeyError, ValueError) as err:
                 warnings.warn(f"recomputing {path}: {err}", RuntimeWarning, stacklevel=2)
         result = compute()
-        save_entry(path, encode(result), stage=stage, key=key, version=version)
+        save_entry(path, encode(result), stage=stage, key=key, version=version, physics=physics)
         return result

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import functools
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import mujoco
 import numpy as np
@@ -47,10 +47,20 @@ from .model import (
     _base,
 )
 from .physics import terrain_physics
+from .profiles import (
+    DEFAULT_PROFILE,
+    apply_servos,
+    check_profile,
+    feedforward,
+    ground_physics,
+    profile_fingerprint,
+    profile_parts,
+)
 
 __all__ = [
     "BATCH",
     "RunOptions",
+    "ProfileOptions",
     "REALISTIC_OPTIONS",
     "PreparedBatch",
     "Runner",
@@ -80,6 +90,14 @@ class RunOptions:
         range (:data:`~thesislib.robot.sensors.SENSOR_RANGES`), >= 0.
     cpg : CPGParams
         CPG initial state and parameters (Table 4.2).
+    physics : str
+        The physics profile (:data:`~thesislib.sim.profiles.PROFILES`): ``"lpzrobots"`` (the
+        default, the thesis's world) or ``"field"`` (datasheet servos and ground that yields;
+        ``"field_servos"`` / ``"field_ground"`` one part alone). Options of another profile
+        than lpzrobots' are a :class:`ProfileOptions` (made by ``RunOptions(physics=...)``),
+        whose ``physics`` and ``physics_key`` fields are in ``asdict`` and in every store key
+        made from the options; lpzrobots' options have neither field, so their store keys and
+        stored results are those of before the profiles existed.
     """
 
     random_phase: bool = False
@@ -87,11 +105,62 @@ class RunOptions:
     sensor_noise: float = 0.0
     cpg: CPGParams = TABLE_4_2
 
+    def __new__(cls, *args, physics: str = DEFAULT_PROFILE, **kwargs):
+        physics = check_profile(physics)
+        if physics == DEFAULT_PROFILE:
+            if cls is RunOptions:
+                return object.__new__(RunOptions)
+            return RunOptions(*args, **kwargs)  # replace(field options, physics="lpzrobots")
+        return object.__new__(ProfileOptions)
+
+    def __init__(self, random_phase: bool = False, control_noise: float = 0.0,
+                 sensor_noise: float = 0.0, cpg: CPGParams = TABLE_4_2, *,
+                 physics: str = DEFAULT_PROFILE):  # fmt: skip
+        for k, v in (("random_phase", random_phase), ("control_noise", control_noise),
+                     ("sensor_noise", sensor_noise), ("cpg", cpg)):  # fmt: skip
+            object.__setattr__(self, k, v)
+        self.__post_init__()
+
     def __post_init__(self):
         for name in ("control_noise", "sensor_noise"):
             v = getattr(self, name)
             if not np.isfinite(v) or v < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+
+    def __reduce__(self):
+        kw = {f.name: getattr(self, f.name) for f in fields(self) if f.init}
+        return (_make_options, (kw,))
+
+    @property
+    def physics(self) -> str:
+        """The physics profile (:data:`~thesislib.sim.profiles.PROFILES`)."""
+        return DEFAULT_PROFILE
+
+
+@dataclass(frozen=True)
+class ProfileOptions(RunOptions):
+    """:class:`RunOptions` of a physics profile other than lpzrobots' (``RunOptions(physics=
+    "field")`` makes one). ``physics_key`` fingerprints the profile's constants
+    (:func:`~thesislib.sim.profiles.profile_fingerprint`), so a stored result of the profile is
+    recomputed when one of them changes."""
+
+    physics: str = "field"
+    physics_key: str = field(init=False, default="")
+
+    def __post_init__(self):
+        super().__post_init__()
+        check_profile(self.physics)
+        if self.physics == DEFAULT_PROFILE:
+            raise ValueError(
+                "ProfileOptions are for profiles other than lpzrobots': use RunOptions()"
+            )
+        from ..store import fingerprint
+
+        object.__setattr__(self, "physics_key", fingerprint(profile_fingerprint(self.physics))[:16])
+
+
+def _make_options(kwargs: dict) -> RunOptions:
+    return RunOptions(**kwargs)
 
 
 #: The realistic protocol of the online classification (notebook 11): a random CPG start phase
@@ -149,8 +218,10 @@ def draw_runs(
 
     Returns ``(draws, features, physics)``: one dict per run of everything random (noised
     features, field, start pose, CPG warm-up, control noise), the features (n, 5) and their
-    :func:`~thesislib.sim.physics.terrain_physics`, what :meth:`Runner.run` takes. ``features``
-    (n, 5) overrides the noised features (the seeds still fix the rest).
+    :func:`~thesislib.sim.physics.terrain_physics` (with the yielding ground of
+    :func:`~thesislib.sim.profiles.ground_physics` when ``options.physics`` has it), what
+    :meth:`Runner.run` takes. ``features`` (n, 5) overrides the noised features (the seeds
+    still fix the rest).
     """
     check_terrain(terrain)
     std = _check_noise(terrain_noise)
@@ -165,7 +236,8 @@ def draw_runs(
         if features.shape != (n, 5):
             raise ValueError(f"features must have shape ({n}, 5), got {features.shape}")
         feats = features.copy()
-    return draws, feats, terrain_physics(feats)
+    phys = ground_physics(terrain_physics(feats), [terrain] * n, options.physics, base.foot)
+    return draws, feats, phys
 
 
 @functools.cache
@@ -296,6 +368,7 @@ class Runner:
         init = np.empty((b, base.nstate))
         for i, (m, d) in enumerate(zip(models, draws, strict=True)):
             set_contacts(m, base, phys, i)
+            apply_servos(m, base, options.physics)
             amp = float(phys["amplitude"][i])
             m.hfield_data[:] = base.fields[d["field"]].reshape(-1) * (amp / base.elevation)
             init[i] = self._initial_state(d)
@@ -312,6 +385,8 @@ class Runner:
                 ]
             )
         ctrl = _targets(cmd, base)
+        if profile_parts(options.physics)[0]:  # the datasheet servos' velocity feed-forward
+            ctrl = feedforward(ctrl, models[0], DT, base.drop_ctrl)
         return PreparedBatch(draws=draws, physics=phys, models=models, init=init, ctrl=ctrl)
 
     def rollout(self, batch: PreparedBatch) -> tuple[np.ndarray, np.ndarray]:
@@ -362,8 +437,12 @@ def set_contacts(model: mujoco.MjModel, base: _Base, phys: dict, i: int) -> None
         model.pair_friction[ids, 0] = phys[f"{key}_friction"][i]
         model.pair_friction[ids, 1] = phys[f"{key}_friction"][i]
         model.pair_solref[ids] = phys[f"{key}_solref"][i]
-        model.pair_solimp[ids, 0] = phys[f"{key}_impedance"][i]
-        model.pair_solimp[ids, 1] = phys[f"{key}_impedance"][i]
+        if f"{key}_solimp" in phys:  # the yielding ground's impedance (profiles.ground_physics)
+            model.pair_solimp[ids] = phys[f"{key}_solimp"][i]
+        else:  # lpzrobots' (dmin = dmax; the rest the scene's: a runner's models are reused)
+            model.pair_solimp[ids, 0] = phys[f"{key}_impedance"][i]
+            model.pair_solimp[ids, 1] = phys[f"{key}_impedance"][i]
+            model.pair_solimp[ids, 2:] = base.model.pair_solimp[ids, 2:]
     model.geom_pos[base.floor, 2] = base.floor_z if phys["supported"][i] else -1.0
 
 

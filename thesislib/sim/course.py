@@ -43,6 +43,7 @@ from .model import (
     terraced_field,
 )
 from .physics import PARTS, terrain_physics
+from .profiles import ground_physics
 
 __all__ = [
     "Patch",
@@ -349,9 +350,10 @@ def _draw_course(layout: CourseLayout, seed: int, options: RunOptions) -> _Cours
         if options.control_noise > 0
         else None
     )
+    phys = ground_physics(terrain_physics(feats), layout.terrains, options.physics, _base().foot)
     return _CourseDraw(
         features=feats,
-        physics=terrain_physics(feats),
+        physics=phys,
         fields=fields,
         warmup=warmup,
         ctrl_noise=ctrl,
@@ -408,8 +410,9 @@ def _compile(layout: CourseLayout, draw: _CourseDraw) -> mujoco.MjModel:
         b = spec.worldbody.add_geom()
         b.name = f"patch{i}_plane"
         b.type = mujoco.mjtGeom.mjGEOM_BOX
-        b.size = [(p.x1 - p.x0) / 2, (p.y1 - p.y0) / 2, 0.05]
-        b.pos = [(p.x0 + p.x1) / 2, (p.y0 + p.y1) / 2, -0.05]
+        depth = float(phys["plane_half_depth"][i]) if "plane_half_depth" in phys else 0.05
+        b.size = [(p.x1 - p.x0) / 2, (p.y1 - p.y0) / 2, depth]
+        b.pos = [(p.x0 + p.x1) / 2, (p.y0 + p.y1) / 2, -depth]
         b.contype, b.conaffinity = 0, 0
         b.rgba = [0.3, 0.3, 0.3, 1.0]
         for ground, gname in (("floor", g.name), ("plane", b.name)):
@@ -425,6 +428,8 @@ def _compile(layout: CourseLayout, draw: _CourseDraw) -> mujoco.MjModel:
                     pr.solref = [float(v) for v in phys[f"{key}_solref"][i]]
                     d = float(phys[f"{key}_impedance"][i])
                     pr.solimp = [d, d, 0.001, 0.5, 2.0]
+                    if f"{key}_solimp" in phys:  # yielding ground (profiles.ground_physics)
+                        pr.solimp = [float(v) for v in phys[f"{key}_solimp"][i]]
                     pr.solreffriction = [0.02, 1.0]
     model = spec.compile()
     for i, f in enumerate(draw.fields):

@@ -61,6 +61,8 @@ def check_runs(base: _Base, draws: list[dict], phys: dict, state: np.ndarray, se
         else:
             ground_feet = ground_trunk = 0.0
         sunk = (feet[i, :, :, 2] < ground_feet - base.foot_radius).any(axis=1)
+        if "yielding" in phys and phys["yielding"][i]:  # sinkage is the soil's physics there
+            sunk = np.zeros_like(sunk)
         low = trunk[i, :, 2] < np.minimum(ground_trunk, 0.0) + 0.01  # the trunk through the plane
         bad[i] = sunk | low
     bad_samples = bad.reshape(b, N_SAMPLES, CONTROL_INTERVAL).any(axis=2)

@@ -129,6 +129,11 @@ class _Base:
         self.foot_radius = float(
             m.geom_size[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "foot_rf"), 0]
         )
+        # a foot contact's efc_diagA (MuJoCo's approximate inverse mass of the contact: the
+        # foot body's translational body_invweight0; the yielding ground's fit needs it)
+        feet = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"foot_{leg}") for leg in _LEGS]
+        self.foot_diag = float(np.mean(m.body_invweight0[feet, 0]))
+        self.foot = (self.foot_radius, float(np.pi * self.foot_radius**2), self.foot_diag)
         # contact pairs: (ground, part) -> pair ids (feet in leg order, or the trunk)
         self.pairs = {}
         for ground in ("floor", "plane"):

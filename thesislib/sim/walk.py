@@ -35,6 +35,7 @@ from .model import (
     VELOCITY_GAIN,
     _base,
 )
+from .profiles import apply_servos, feedforward, profile_parts
 
 __all__ = [
     "CourseRun",
@@ -199,6 +200,7 @@ def _prepare(layout, seed, options, gait, controller) -> _Walk:
     base = _base()
     draw = _draw_course(layout, seed, replace(options, cpg=cpg0))
     model = _compile(layout, draw)
+    apply_servos(model, base, options.physics)
     if model.nsensordata != base.model.nsensordata or model.nq != base.model.nq:
         raise RuntimeError("course model's sensors differ from the robot's (scene changed?)")
     data = mujoco.MjData(model)
@@ -222,6 +224,8 @@ def _open_loop_inputs(w: _Walk):
     if w.draw.ctrl_noise is not None:
         cmd = cmd + w.draw.ctrl_noise
     ctrl = servo_targets(cmd[None], w.base)[0]
+    if profile_parts(w.options.physics)[0]:  # the datasheet servos' velocity feed-forward
+        ctrl = feedforward(ctrl, w.model, DT, w.base.drop_ctrl)
     init = np.empty(mujoco.mj_stateSize(w.model, _STATE_SPEC))
     mujoco.mj_getState(w.model, w.data, init, _STATE_SPEC)
     return init, ctrl, cpg
@@ -238,6 +242,9 @@ def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None
     nq, nv = model.nq, model.nv
     qvel = state[:, 1 + nq : 1 + nq + nv][:, _leg_dofs(model)]
     force = sens[:, base.extra_cols["actuator_force"]]
+    damping = model.dof_damping[_leg_dofs(model)]
+    if damping.any():  # datasheet servos: the output torque is the loop's minus the back-EMF's
+        force = force - damping * qvel
     work = np.abs(force * qvel).sum(axis=1) * DT  # J per physics step
     energy = work.reshape(n, CONTROL_INTERVAL).sum(axis=1)
     finite = np.isfinite(force).all(axis=1) & np.isfinite(qvel).all(axis=1)
@@ -331,8 +338,9 @@ def simulate_course(
         )
         return _finish(w, state[0], sens[0], cpg, np.zeros(n, np.int16), keep_trajectory)
     state, sens, values, extras, cpg, gait_index = _closed_loop(
-        w.model, w.data, w.base, w.gaits, controller, w.draw, n, w.noise, layout
-    )
+        w.model, w.data, w.base, w.gaits, controller, w.draw, n, w.noise, layout,
+        profile_parts(w.options.physics)[0],
+    )  # fmt: skip
     return _finish(w, state, sens, cpg, gait_index, keep_trajectory, values, extras)
 
 
@@ -409,8 +417,9 @@ def _tick_values(base, layout, draw, s: np.ndarray, noise: np.ndarray | None):
     return values, extras
 
 
-def _closed_loop(model, data, base, gaits, controller, draw, n, noise, layout):
-    """Step the walk tick by tick, the controller choosing each tick's gait."""
+def _closed_loop(model, data, base, gaits, controller, draw, n, noise, layout, servos=False):
+    """Step the walk tick by tick, the controller choosing each tick's gait (``servos``: the
+    datasheet servos' velocity feed-forward, as :func:`~thesislib.sim.profiles.feedforward`)."""
     nstate = mujoco.mj_stateSize(model, _STATE_SPEC)
     n_steps = n * CONTROL_INTERVAL
     state = np.empty((n_steps, nstate))
@@ -430,6 +439,10 @@ def _closed_loop(model, data, base, gaits, controller, draw, n, noise, layout):
     cpg_out = np.empty((n, 2))
     gait_index = np.empty(n, dtype=np.int16)
     controller.reset()
+    ff = None
+    if servos:
+        jnt = model.actuator_trnid[:, 0]
+        ff = model.dof_damping[model.jnt_dofadr[jnt]] / model.actuator_gainprm[:, 0] / DT
     for k in range(n):
         o = _cpg_step(o, cpgs[g])
         cpg_out[k] = o
@@ -438,8 +451,9 @@ def _closed_loop(model, data, base, gaits, controller, draw, n, noise, layout):
         if draw.ctrl_noise is not None:
             cmd = cmd + draw.ctrl_noise[k]
         for j in range(CONTROL_INTERVAL):
+            prev = cur.copy()
             cur += gain * (goal - cur)
-            data.ctrl[:] = cur
+            data.ctrl[:] = cur if ff is None else cur + ff * (cur - prev)
             mujoco.mj_step(model, data)
             i = k * CONTROL_INTERVAL + j
             mujoco.mj_getState(model, data, state[i], _STATE_SPEC)

@@ -25,7 +25,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pandas as pd
 
+from ...checks import check_type
 from ...robot.gaits import Gait
+from ...sim import REALISTIC_OPTIONS, RunOptions
 from ...sim.model import robot_mass
 from ...terrains import TERRAIN_NAMES
 from ..online.data import RealisticRuns
@@ -63,6 +65,8 @@ class GaitStudy:
         :func:`~.stats.choice_gain` of :attr:`table` against :attr:`best_fixed`.
     training : dict of str -> RealisticRuns
         Each candidate's long walks in pieces (its classifier's training runs).
+    options : RunOptions
+        The walks' protocol (its ``physics``: the physics profile of the study).
     """
 
     budget: GaitBudget
@@ -76,6 +80,12 @@ class GaitStudy:
     distinct: tuple
     gain: dict
     training: dict = field(repr=False)
+    options: RunOptions = REALISTIC_OPTIONS
+
+    @property
+    def physics(self) -> str:
+        """The study's physics profile."""
+        return self.options.physics
 
     @property
     def table_gaits(self) -> dict:
@@ -101,23 +111,33 @@ def _concat(runs: list[RealisticRuns]) -> RealisticRuns:
 
 
 def long_walks(
-    gaits: list[Gait], budget: GaitBudget, *, progress: bool = False
+    gaits: list[Gait],
+    budget: GaitBudget,
+    *,
+    options: RunOptions = REALISTIC_OPTIONS,
+    pieces: bool = True,
+    progress: bool = False,
 ) -> tuple[pd.DataFrame, dict]:
     """Every gait on every terrain of the budget: ``budget.seeds`` walks of ``budget.duration``
-    s (seeds ``LONG_SEED + 1000 x terrain index + walk``, the same for every gait). Returns the
-    per-walk metrics and, per gait name, the walks in pieces of ``budget.piece`` s."""
+    s (seeds ``LONG_SEED + 1000 x terrain index + walk``, the same for every gait and profile)
+    under ``options``, every gait's walks of a terrain in one rollout. Returns the per-walk
+    metrics and, per gait name, the walks in pieces of ``budget.piece`` s (``pieces=False``:
+    no pieces, an empty dict: the ablation needs the costs only)."""
+    check_type(options, "options", RunOptions)
     jobs = [(g, t) for g in gaits for t in budget.terrains]
     if progress:
         from tqdm.auto import tqdm
 
-        jobs = tqdm(jobs, desc="long walks", unit="terrain x gait")
-    frames, pieces = [], {g.name: [] for g in gaits}
+        jobs = tqdm(jobs, desc=f"long walks ({options.physics})", unit="terrain x gait")
+    frames, parts = [], {g.name: [] for g in gaits}
     for g, t in jobs:
         seeds = [LONG_SEED + 1000 * TERRAIN_NAMES.index(t) + i for i in range(budget.seeds)]
-        b = walk_batch(g, t, seeds, budget.duration, piece=budget.piece)
+        b = walk_batch(g, t, seeds, budget.duration, options,
+                       piece=budget.piece if pieces else None)  # fmt: skip
         frames.append(b.metrics)
-        pieces[g.name].append(b.runs)
-    return pd.concat(frames, ignore_index=True), {g: _concat(r) for g, r in pieces.items()}
+        parts[g.name].append(b.runs)
+    out = pd.concat(frames, ignore_index=True)
+    return out, ({g: _concat(r) for g, r in parts.items()} if pieces else {})
 
 
 def best_fixed_gait(summary: pd.DataFrame) -> str:
@@ -127,12 +147,16 @@ def best_fixed_gait(summary: pd.DataFrame) -> str:
     return str(mean.idxmin())
 
 
-def gait_study(budget: GaitBudget, *, progress: bool = False) -> GaitStudy:
-    """Stages 1-3 of the module docstring (cached)."""
-    found = search(budget, progress=progress)
+def gait_study(
+    budget: GaitBudget, *, options: RunOptions = REALISTIC_OPTIONS, progress: bool = False
+) -> GaitStudy:
+    """Stages 1-3 of the module docstring (cached), every walk under ``options`` (its
+    ``physics``: the profile, lpzrobots' by default)."""
+    found = search(budget, options=options, progress=progress)
     names = candidates(found, budget)
     gaits = {n: found.gaits[n] for n in names}
-    walks, training = long_walks(list(gaits.values()), budget, progress=progress)
+    walks, training = long_walks(list(gaits.values()), budget, options=options,
+                                 progress=progress)  # fmt: skip
     summary = summarise(walks, robot_mass())
     best = best_per_terrain(summary, DEFAULT_GAIT)
     table = best.best_gait.to_dict()
@@ -149,6 +173,7 @@ def gait_study(budget: GaitBudget, *, progress: bool = False) -> GaitStudy:
         distinct=distinct_best(summary),
         gain=choice_gain(walks, table, fixed),
         training=training,
+        options=options,
     )
 
 

@@ -36,6 +36,7 @@ import pandas as pd
 
 from ...checks import check_type
 from ...robot.gaits import GAITS, TETRAPOD_OFFSETS, TRIPOD_OFFSETS, WAVE_OFFSETS, Gait
+from ...sim import REALISTIC_OPTIONS, RunOptions
 from ...terrains import TERRAIN_NAMES
 from .budget import DEFAULT_GAIT, SEARCH_SEED, GaitBudget
 from .walks import walk_batch
@@ -185,9 +186,11 @@ def _costs(walks: pd.DataFrame, terrains, gaits=None) -> pd.DataFrame:
     return c[e.notna().all(axis=1)]
 
 
-def _walk(gaits, terrain, budget, stage, objective, generation, replicate=0) -> pd.DataFrame:
+def _walk(gaits, terrain, budget, stage, objective, generation, replicate=0,
+          options: RunOptions = REALISTIC_OPTIONS) -> pd.DataFrame:  # fmt: skip
     seed = SEARCH_SEED + 100 * TERRAIN_NAMES.index(terrain) + replicate
-    m = walk_batch(list(gaits), terrain, [seed] * len(gaits), budget.search_duration).metrics
+    m = walk_batch(list(gaits), terrain, [seed] * len(gaits), budget.search_duration,
+                   options).metrics  # fmt: skip
     delivered = np.where(m.failed, 0.0, m.distance)
     cost = np.where(delivered > 0, m.electrical / np.where(delivered > 0, delivered, 1), np.inf)
     return pd.DataFrame(
@@ -206,9 +209,13 @@ def _walk(gaits, terrain, budget, stage, objective, generation, replicate=0) -> 
     )
 
 
-def search(budget: GaitBudget, *, progress: bool = False) -> SearchResult:
-    """Run the search of the module docstring on ``budget.terrains`` (cached walk by walk)."""
+def search(
+    budget: GaitBudget, *, options: RunOptions = REALISTIC_OPTIONS, progress: bool = False
+) -> SearchResult:
+    """Run the search of the module docstring on ``budget.terrains`` (cached walk by walk), the
+    walks under ``options`` (the realistic protocol; its ``physics``: the physics profile)."""
     check_type(budget, "budget", GaitBudget, "a GaitBudget (gait_budget(scale))")
+    check_type(options, "options", RunOptions)
     terrains = tuple(budget.terrains)
     pop = initial_population(budget)
     gaits = {g.name: g for g in pop}
@@ -220,7 +227,7 @@ def search(budget: GaitBudget, *, progress: bool = False) -> SearchResult:
 
         it = tqdm(terrains, desc="gait search: initial population", unit="terrain")
     for t in it:
-        parts.append(_walk(pop, t, budget, "initial", t, 0))
+        parts.append(_walk(pop, t, budget, "initial", t, 0, options=options))
     walks = pd.concat(parts, ignore_index=True)
     objectives = [*terrains, ALL]
     bar = None
@@ -241,7 +248,7 @@ def search(budget: GaitBudget, *, progress: bool = False) -> SearchResult:
             gaits |= {g.name: g for g in kids}
             for t in terrains if obj == ALL else (obj,):
                 walks = pd.concat(
-                    [walks, _walk(kids, t, budget, "es", obj, gen)], ignore_index=True
+                    [walks, _walk(kids, t, budget, "es", obj, gen, options=options)], ignore_index=True
                 )
             if bar is not None:
                 bar.update()
@@ -252,7 +259,7 @@ def search(budget: GaitBudget, *, progress: bool = False) -> SearchResult:
         missing = sorted(set(winners.values()) - set(walks[walks.terrain == t].gait))
         if missing:
             walks = pd.concat(
-                [walks, _walk([gaits[n] for n in missing], t, budget, "cross", t, 0)],
+                [walks, _walk([gaits[n] for n in missing], t, budget, "cross", t, 0, options=options)],
                 ignore_index=True,
             )
     # screening: the terrains' winners, then the best single gaits so far, more walks each
@@ -269,7 +276,7 @@ def search(budget: GaitBudget, *, progress: bool = False) -> SearchResult:
 
         it = tqdm(it, desc="gait search: screening", unit="walk batch")
     for t, r in it:
-        part = _walk([gaits[n] for n in pool], t, budget, "screen", t, 0, replicate=r)
+        part = _walk([gaits[n] for n in pool], t, budget, "screen", t, 0, r, options)
         walks = pd.concat([walks, part], ignore_index=True)
     screened = _costs(walks, terrains, pool)
     winners[ALL] = str(screened.mean(axis=1).idxmin())
