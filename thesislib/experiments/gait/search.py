@@ -248,7 +248,8 @@ def search(
             gaits |= {g.name: g for g in kids}
             for t in terrains if obj == ALL else (obj,):
                 walks = pd.concat(
-                    [walks, _walk(kids, t, budget, "es", obj, gen, options=options)], ignore_index=True
+                    [walks, _walk(kids, t, budget, "es", obj, gen, options=options)],
+                    ignore_index=True,
                 )
             if bar is not None:
                 bar.update()
@@ -259,7 +260,10 @@ def search(
         missing = sorted(set(winners.values()) - set(walks[walks.terrain == t].gait))
         if missing:
             walks = pd.concat(
-                [walks, _walk([gaits[n] for n in missing], t, budget, "cross", t, 0, options=options)],
+                [
+                    walks,
+                    _walk([gaits[n] for n in missing], t, budget, "cross", t, 0, options=options),
+                ],
                 ignore_index=True,
             )
     # screening: the terrains' winners, then the best single gaits so far, more walks each
