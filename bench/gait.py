@@ -1,7 +1,9 @@
 """Benchmark the gait choice: switching on the filtered classifier against the oracle, the best
 single fixed gait and the default tripod, on fresh missions.
 
-Reads (or computes, and stores) notebook 12's study at the given scale (default full: the gait
+Reads (or computes, and stores) notebook 12's study at the given scale and physics profile
+(``--physics``, default ``field``: datasheet servos and ground that yields; ``lpzrobots``: the
+thesis's world; the ablation's ``field_servos``, ``field_ground``) (default full: the gait
 search, the candidates' long walks, the best gait of each terrain, the best single fixed gait),
 trains each gait's online classifier, then walks fresh seeded missions (4-patch courses within
 their time budget; seeds ``BENCH_SEED + 1000 (bench seed + 1) + i``, the bench seed from
@@ -21,7 +23,7 @@ gaits each clearly best on 2 terrains or more, the oracle >= 10 % below the best
 switching keeping >= 80 % of that gain, switching falling no more often than the best fixed
 gait. Prints the costs with 95 % intervals and, as its last line, ``gait choice: switching
 N.NNN, oracle N.NNN, best fixed N.NNN (NAME), default tripod N.NNN, distinct best gaits K,
-falls switching N/M best fixed N/M``; exits 1 when a target is missed.
+falls switching N/M best fixed N/M, physics PROFILE``; exits 1 when a target is missed.
 """
 
 from __future__ import annotations
@@ -32,7 +34,9 @@ import time
 
 from thesislib.experiments.gait import budget as gb
 from thesislib.experiments.gait import choice, mission
+from thesislib.experiments.gait.profiles import profile_options
 from thesislib.experiments.online.data import online_budget
+from thesislib.sim.profiles import PROFILES
 
 PATCHES = 4
 
@@ -41,6 +45,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scale", default="full", help="scale of the study (full)")
     parser.add_argument("--courses", type=int, default=16, help="fresh missions (16)")
+    parser.add_argument("--physics", default="field", choices=PROFILES,
+                        help="physics profile (field)")  # fmt: skip
     args = parser.parse_args(argv)
     raw = os.environ.get("THESIS_BENCH_SEED", "0").strip() or "0"
     if not raw.isdigit() or args.courses < 1:
@@ -49,10 +55,11 @@ def main(argv: list[str] | None = None) -> int:
     seed = int(raw)
     t0 = time.perf_counter()
     budget = gb.gait_budget(args.scale)
-    study = choice.gait_study(budget, progress=True)  # cached by notebook 12
+    options = profile_options(args.physics)
+    study = choice.gait_study(budget, options=options, progress=True)  # cached by notebook 12
     classifiers, info = choice.fit_classifiers(study, online_budget(args.scale))
     k, wins = study.distinct
-    print(f"study ({budget.name}): candidates {list(study.gaits)}; best per terrain "
+    print(f"study ({budget.name}, {args.physics} physics): candidates {list(study.gaits)}; best per terrain "
           f"{study.best.best_gait.value_counts().to_dict()}; best fixed {study.best_fixed}; "
           f"distinct best gaits {k} {wins}; classifier test accuracy "
           + ", ".join(f"{g} {a:.3f}" for g, a in info.test_accuracy.items())
@@ -64,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     t1 = time.perf_counter()
     res = mission.run_missions(
         study.table_gaits, study.fixed_gait, classifiers, args.courses, PATCHES,
-        gb.BENCH_SEED + 1000 * (seed + 1), budget.terrains, progress=True, cache=False,
+        gb.BENCH_SEED + 1000 * (seed + 1), budget.terrains, options, progress=True, cache=False,
     )  # fmt: skip
     costs = mission.mission_costs(res)
     print(f"{args.courses} fresh missions of {PATCHES} patches (bench seed {seed}), "
@@ -97,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         print("missed target(s): " + "; ".join(missed))
     print(f"gait choice: switching {sw:.3f}, oracle {orc:.3f}, best fixed {fx:.3f} "
           f"({study.best_fixed}), default tripod {df:.3f}, distinct best gaits {k}, falls "
-          f"switching {fs}/{n} best fixed {fb}/{n}")  # fmt: skip
+          f"switching {fs}/{n} best fixed {fb}/{n}, physics {args.physics}")  # fmt: skip
     return 1 if missed else 0
 
 

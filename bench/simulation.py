@@ -6,7 +6,9 @@ of 0.01 s each), same threads, everything prepared outside its timing (``Runner.
 seeding, parameter setting, control preparation, failure checks or sampling. The generator is
 ``thesislib.sim.simulate`` (what ``generate_sweep`` calls per chunk) on a mix of terrains.
 Prints runs/s of both, the overhead ratio (target <= 1.05) and the projected full-sweep time
-(14 x 6 x 500 = 42,000 runs; target <= 10 min on a 2-core machine).
+(14 x 6 x 500 = 42,000 runs; target <= 10 min on a 2-core machine). Then the step cost of the
+physics profiles: the bare rollout of the same runs on the ``field`` profile (datasheet servos,
+ground that yields) against lpzrobots' (the peer), interleaved (target <= 1.3x).
 
     .venv/bin/python bench/simulation.py [--runs 1400] [--threads N]
 """
@@ -22,17 +24,19 @@ from thesislib import sim
 TERRAINS = ("concrete", "rock", "foam", "ice", "grass", "swamp", "sand")
 
 
-def bare_rollout(n_runs: int, nthread: int, base=None) -> float:
+def bare_rollout(n_runs: int, nthread: int, base=None, physics: str = "lpzrobots") -> float:
     """Time only ``mujoco.rollout`` (:meth:`Runner.rollout`) on the very models, initial states
     and controls the generator uses (:meth:`Runner.prepare`, outside the timing); ``base``: the
-    compiled scene (default today's; ``bench/step_cuts.py`` passes its candidates)."""
+    compiled scene (default today's; ``bench/step_cuts.py`` passes its candidates); ``physics``:
+    the profile (lpzrobots' by default)."""
     per = max(1, n_runs // len(TERRAINS))
     total = 0.0
+    options = sim.RunOptions(physics=physics)
     with sim.Runner(per, nthread, base=base) as runner:
         for t in TERRAINS:
             seeds = sim.run_seeds(t, 0.05, per, 123)
-            draws, _, phys = sim.draw_runs(t, seeds, 0.05)
-            batch = runner.prepare(draws, phys)
+            draws, _, phys = sim.draw_runs(t, seeds, 0.05, options=options)
+            batch = runner.prepare(draws, phys, options)
             t0 = time.perf_counter()
             runner.rollout(batch)
             total += time.perf_counter() - t0
@@ -73,6 +77,15 @@ def main():
         f"projected full sweep ({full} runs): {full / gen_rate / 60:.1f} min "
         f"(bare rollout limit {full / bare_rate / 60:.1f} min; target <= 10 min)"
     )
+    n2 = max(len(TERRAINS), n // 2)
+    lpz = fld = 0.0
+    for _ in range(2):  # interleaved, as above
+        lpz += bare_rollout(n2 // 2, args.threads)
+        fld += bare_rollout(n2 // 2, args.threads, physics="field")
+    print(f"step cost, bare rollout of {n2} runs on each profile: lpzrobots "
+          f"{lpz / n2 / 1000 * 1e6:.1f} us/step, field {fld / n2 / 1000 * 1e6:.1f} us/step "
+          f"(wall, {args.threads} threads)")  # fmt: skip
+    print(f"field / lpzrobots step cost: {fld / lpz:.3f} (target <= 1.3)")
 
 
 if __name__ == "__main__":

@@ -394,3 +394,18 @@ layout = online_eval.course_layouts(1, budget.course_patches)[0]
 crossing = simulate_course(layout, online_eval.COURSE_SEED, REALISTIC_OPTIONS)
 path = record_crossing(crossing, pruned, RECORDINGS_DIR / "online_crossing.rrd")
 print(f"{path}: {path.stat().st_size / 1e6:.1f} MB")
+
+# %% [markdown]
+# ## On the field physics profile
+# The realistic protocol's window accuracy on lpzrobots' physics and on the `field` profile
+# (datasheet servos; sand, mud, swamp, snow and foam sinking by Bekker's law:
+# `thesislib.sim.profiles`), the same seeds and a few hundred runs on each
+# (`thesislib.experiments.online.profiles`): how the accuracy changes when soft ground yields
+# (`soft`: the windows of the five yielding terrains, `hard`: the others).
+
+# %%
+from thesislib.experiments.online.profiles import profile_accuracy  # noqa: E402
+
+by_profile = profile_accuracy(budget, progress=True)
+save_table(by_profile, "online_physics_profiles")
+by_profile.round(3)

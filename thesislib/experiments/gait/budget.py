@@ -2,7 +2,8 @@
 
 :data:`GAIT_BUDGETS` / :func:`gait_budget`: the terrains, the search (an initial population of
 the CPG's gait parameters, then a small evolution strategy per terrain), the candidate gaits
-walked long (>= 60 s, >= 10 seeds per terrain and gait at full scale), and the mission courses.
+walked long (>= 40 s, >= 10 seeds per terrain and gait at full scale), the mission courses and
+the ablation's walks.
 The seed bases keep every stage's walks apart (a walk's seed is its base plus its index), so no
 two stages ever walk the same seed and the bench's fresh courses are never the notebook's.
 """
@@ -72,6 +73,9 @@ class GaitBudget:
     dwells : tuple of float
         Dwell times (s) of the switching controller on the missions (its default,
         :data:`~.controllers.DWELL`, among them; the others show the sensitivity).
+    ablation_seeds : int
+        Long walks per terrain and candidate gait on each profile of the ablation
+        (:func:`~.profiles.ablation`; the field profile's own long walks are reused).
     """
 
     name: str
@@ -91,6 +95,7 @@ class GaitBudget:
     courses: int
     course_patches: int
     dwells: tuple = (4.0,)
+    ablation_seeds: int = 2
 
     def __post_init__(self):
         for t in self.terrains:
@@ -103,7 +108,7 @@ class GaitBudget:
         if DEFAULT_GAIT not in self.named_gaits:
             raise ValueError(f"named_gaits must contain the default gait {DEFAULT_GAIT!r}")
         for k in ("initial", "parents", "children", "seeds", "courses", "course_patches",
-                  "screen", "screen_seeds"):  # fmt: skip
+                  "screen", "screen_seeds", "ablation_seeds"):  # fmt: skip
             check_count(getattr(self, k), k)
         check_count(self.generations, "generations", 0)
         check_count(self.candidates, "candidates", 2)
@@ -134,24 +139,28 @@ GAIT_BUDGETS: dict[str, GaitBudget] = {
         courses=2,
         course_patches=2,
     ),
+    # sized for notebook 12 on two physics profiles plus the ablation (issue 33; before it, one
+    # profile: initial 24, 3 parents x 6 children, 16 screened with 2 seeds, 5 candidates,
+    # 10 x 60 s long walks, 20 courses, dwells 0 / 4 / 12 s: 743 s of CPU)
     "full": GaitBudget(
         name="full",
         terrains=TERRAIN_NAMES,
         named_gaits=tuple(GAITS),
-        initial=24,
-        search_duration=20.0,
-        parents=3,
-        children=6,
+        initial=16,
+        search_duration=15.0,
+        parents=2,
+        children=4,
         generations=2,
-        screen=16,
-        screen_seeds=2,
-        candidates=5,
+        screen=10,
+        screen_seeds=1,
+        candidates=4,
         seeds=10,
-        duration=60.0,
+        duration=40.0,
         piece=20.0,
-        courses=20,
+        courses=16,
         course_patches=4,
-        dwells=(0.0, 4.0, 12.0),
+        dwells=(4.0, 12.0),
+        ablation_seeds=4,
     ),
 }
 

@@ -3,8 +3,9 @@
 - :func:`profile_options`: the realistic protocol (:data:`~thesislib.sim.REALISTIC_OPTIONS`) on
   a physics profile (:data:`~thesislib.sim.profiles.PROFILES`).
 - :func:`ablation`: the field study's candidate gaits walked long on every profile
-  (lpzrobots', datasheet servos alone, yielding ground alone; the field profile's own walks
-  reused): what each part of the field profile changes in the best gait per terrain, the
+  (lpzrobots', datasheet servos alone, yielding ground alone, both),
+  ``budget.ablation_seeds`` walks each (the long walks' first seeds; the field study's own
+  walks of those seeds): what each part of the field profile changes in the best gait per terrain, the
   number of clearly best gaits and the saving of the per-terrain choice. Only the candidates
   walk (no search per profile), without pieces (no classifiers).
 - :func:`landscape`: the search walks' cost against the CPG frequency and the lift (the CTr
@@ -26,7 +27,7 @@ from ...sim import REALISTIC_OPTIONS, RunOptions
 from ...sim.model import robot_mass
 from ...sim.profiles import PROFILES, check_profile
 from ...sim.walk import simulate_course
-from .budget import DEFAULT_GAIT, GaitBudget
+from .budget import DEFAULT_GAIT, LONG_SEED, GaitBudget
 from .choice import GaitStudy, best_fixed_gait, long_walks
 from .controllers import FilteredSwitching
 from .mission import mission, mission_outcome
@@ -54,12 +55,16 @@ def ablation(study: GaitStudy, budget: GaitBudget, *, progress: bool = False) ->
     datasheet's torque-speed line)}``.
     """
     gaits = list(study.gaits.values())
+    short = replace(budget, seeds=min(budget.ablation_seeds, budget.seeds))
     frames, rows = [], []
     for p in ABLATION:
-        if p == study.physics:
-            walks = study.walks
+        if (
+            p == study.physics
+        ):  # the study's own long walks of the same seeds (a walk is its seed's)
+            first = (study.walks.seed - LONG_SEED) % 1000 < short.seeds
+            walks = study.walks[first.to_numpy()]
         else:
-            walks, _ = long_walks(gaits, budget, options=profile_options(p, study.options),
+            walks, _ = long_walks(gaits, short, options=profile_options(p, study.options),
                                   pieces=False, progress=progress)  # fmt: skip
         summary = summarise(walks, robot_mass())
         best = best_per_terrain(summary, DEFAULT_GAIT)
