@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import pickle
+import sys
 from dataclasses import asdict, replace
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -238,3 +240,39 @@ def test_feedforward_keeps_the_unloaded_path():
     lag_ff = np.abs(q[20:] - path[20:]).max()
     lag = np.abs(plain[20:] - path[20:]).max()
     assert lag_ff < 0.5 * lag, (lag_ff, lag)  # the back-EMF's lag is compensated
+
+
+def test_a_servo_datasheet_without_stall_current_or_speed_is_refused():
+    from thesislib.robot.servo import ServoDatasheet
+
+    kw = dict(name="x", source="t", voltage=12.0, stall_torque=1.0, stall_current=1.0,
+              no_load_speed=5.0, standby_current=0.0)  # fmt: skip
+    for k in ("stall_current", "no_load_speed"):
+        with pytest.raises(ValueError, match=f"{k} must be a finite number > 0, got 0"):
+            ServoDatasheet(**(kw | {k: 0.0}))
+
+
+def test_field_walks_closed_loop_equal_open_loop_and_sink_on_sand():
+    """On the field profile a closed-loop walk that never switches equals the open-loop walk
+    (the feed-forward is the same in both), and a walk on sand sinks the trunk."""
+    from thesislib.sim import simulate_course
+    from thesislib.sim.course import CourseLayout, Patch
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_course import _Fixed
+
+    layout = CourseLayout((Patch("concrete", -1, 1.2, -1, 1), Patch("sand", 1.2, 3, -1, 1)),
+                          (0.0, 0.0), 0.0, 3.0)  # fmt: skip
+    field = replace(REALISTIC_OPTIONS, physics="field")
+    a = simulate_course(layout, 4, field, gait="tripod")
+    b = simulate_course(layout, 4, field, controller=_Fixed(("tripod",)))
+    assert a.qpos.tobytes() == b.qpos.tobytes() and a.energy.tobytes() == b.energy.tobytes()
+    lpz = simulate_course(layout, 4, REALISTIC_OPTIONS, gait="tripod")
+    assert a.qpos.tobytes() != lpz.qpos.tobytes()
+    # on the line by construction; beyond it only when the ground drives a joint (the drop)
+    assert np.nanmean(a.beyond_envelope[10:]) < 1e-3
+    sand = Patch("sand", -1.5, 1.5, -1.5, 1.5)
+    one = CourseLayout((sand,), (0.0, 0.0), 0.0, 3.0)
+    z_field = simulate_course(one, 2, field).extras["trunk_pos"][10:, 2].mean()
+    z_lpz = simulate_course(one, 2, REALISTIC_OPTIONS).extras["trunk_pos"][10:, 2].mean()
+    assert z_field < z_lpz - 0.01  # the feet sink centimetres into dry sand

@@ -175,12 +175,16 @@ def servo_power(torque, velocity, servo: ServoDatasheet = SERVO) -> dict[str, np
     return {"copper": copper, "motion": motion, "idle": idle, "total": copper + motion + idle}
 
 
-def beyond_envelope(torque, velocity, servo: ServoDatasheet = SERVO) -> np.ndarray:
+def beyond_envelope(
+    torque, velocity, servo: ServoDatasheet = SERVO, tolerance: float = 0.0
+) -> np.ndarray:
     """Whether each joint's operating point lies beyond the servo's torque-speed line at its
     supply voltage: the voltage it needs, ``|tau| R / k_t + sign(tau omega) k_e |omega|``,
     exceeds ``V`` (a real servo of the datasheet could not follow there; the simulated servos,
     lpzrobots' 26.75 N m ones, can, and the power model extrapolates). Same shapes as
-    :func:`servo_power`'s inputs; returns a bool array of that shape."""
+    :func:`servo_power`'s inputs; returns a bool array of that shape. ``tolerance``: a share of
+    ``V`` a point may exceed it by (the field profile's servos run exactly on the line when
+    saturated: rounding must not count as beyond it)."""
     tau = np.asarray(torque, dtype=float)
     omega = np.asarray(velocity, dtype=float)
     if tau.shape != omega.shape:
@@ -188,4 +192,4 @@ def beyond_envelope(torque, velocity, servo: ServoDatasheet = SERVO) -> np.ndarr
     need = np.abs(tau) * servo.resistance / servo.torque_constant + np.sign(
         tau * omega
     ) * servo.back_emf_constant * np.abs(omega)
-    return need > servo.voltage
+    return need > servo.voltage * (1.0 + tolerance)

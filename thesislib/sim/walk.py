@@ -252,7 +252,8 @@ def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None
     parts = np.stack([p[k] for k in ENERGY_PARTS], axis=1) * DT
     electrical = parts.reshape(n, CONTROL_INTERVAL, len(ENERGY_PARTS)).sum(axis=1)
     beyond = beyond_envelope(np.where(finite[:, None], force, 0.0),
-                             np.where(finite[:, None], qvel, 0.0))  # fmt: skip
+                             np.where(finite[:, None], qvel, 0.0),
+                             tolerance=1e-9 if damping.any() else 0.0)  # fmt: skip
     beyond = beyond.reshape(n, CONTROL_INTERVAL * beyond.shape[1]).mean(axis=1)
     trunk = extras["trunk_pos"].astype(float)
     period = cpg_period(w.cpg0)
