@@ -116,18 +116,23 @@ print("field servos:", {k: round(v, 4) for k, v in sp.servo_parameters().items()
 soils
 
 # %% [markdown]
-# ## Searching the gait space per terrain, on both profiles
-# Every search walk lasts `search_duration` s after 2 s of settling, one walk per candidate and
-# terrain on the terrain's own seed (every candidate walks the same ground, noise and start, on
-# both profiles). Its cost: electrical energy per metre, infinite when it fell. The figure shows
-# the cost against the CPG frequency (colour: the lift, the CTr amplitude p2) per terrain, both
-# profiles side by side: where the servos' limit and the sinkage move the cheapest gait.
+# ## Searching the gait space per terrain
+# The search runs on the field profile: every search walk lasts `search_duration` s after 2 s of
+# settling, one walk per candidate and terrain on the terrain's own seed (every candidate walks
+# the same ground, noise and start). Its cost: electrical energy per metre, infinite when it
+# fell. The search's initial population (a Latin-hypercube sample of the gait space and the named
+# gaits) also walks on lpzrobots' profile, with the same seeds: the figure shows the cost against
+# the CPG frequency (colour: the lift, the CTr amplitude p2) per terrain on both profiles, the same
+# gaits on the same ground: where the servos' limit and the sinkage move the cheapest gait.
 
 # %%
 SHOWN = ("lpzrobots", "field")
-options = {p: gp.profile_options(p) for p in SHOWN}
-found = {p: search.search(budget, options=options[p], progress=True) for p in SHOWN}
-land = pd.concat([gp.landscape(found[p]).assign(profile=p) for p in SHOWN], ignore_index=True)
+options = {p: gp.profile_options(p) for p in gp.ABLATION}
+found = search.search(budget, options=options["field"], progress=True)
+land = pd.concat(
+    [gp.landscape(gp.population(budget, options[p], progress=True)).assign(profile=p)
+     for p in SHOWN], ignore_index=True,
+)  # fmt: skip
 terrains = list(budget.terrains)
 fig, axes = plt.subplots(len(SHOWN), len(terrains), figsize=(2.2 * len(terrains) + 1, 6.5),
                          sharex=True, squeeze=False)  # fmt: skip
@@ -145,39 +150,37 @@ for i, p in enumerate(SHOWN):
         if i == len(SHOWN) - 1:
             ax.set_xlabel("frequency")
 fig.colorbar(sc, ax=axes, label="lift (CTr amplitude p2)", shrink=0.8)
-fig.suptitle("Search walks: electrical cost against the CPG frequency and lift, per terrain "
-             "(rows: physics profile; log scale)")  # fmt: skip
+fig.suptitle("The search's initial population: electrical cost against the CPG frequency and "
+             "lift, per terrain (rows: physics profile; log scale)")  # fmt: skip
 save_figure(fig, "gait_search.png")
-winners = pd.concat(
+winners = pd.DataFrame(
     [
-        pd.DataFrame(
-            [
-                {
-                    "profile": p,
-                    "objective": o,
-                    "gait": g,
-                    **asdict(found[p].gaits[g]),
-                    "pattern": search.pattern_of(found[p].gaits[g]),
-                }  # fmt: skip
-                for o, g in found[p].winners.items()
-            ]
-        ).drop(columns=["offsets", "name"])
-        for p in SHOWN
+        {
+            "objective": o,
+            "gait": g,
+            **asdict(found.gaits[g]),
+            "pattern": search.pattern_of(found.gaits[g]),
+        }  # fmt: skip
+        for o, g in found.winners.items()
     ]
-)
-save_table(winners.set_index(["profile", "objective"]), "gait_search_winners")
-print({p: f"{len(found[p].gaits)} gaits, {len(found[p].walks)} search walks" for p in SHOWN})
+).drop(columns=["offsets", "name"])
+save_table(winners.set_index("objective"), "gait_search_winners")
+print(f"field search: {len(found.gaits)} gaits, {len(found.walks)} search walks; on both "
+      f"profiles {len(land)} population walks that delivered distance")  # fmt: skip
 winners
 
 # %% [markdown]
-# ## The candidates on every terrain, long
+# ## The candidates on every terrain, long, on both profiles
 # The default tripod, the search's best single gait and the gaits that lower the summed cost of
-# the per-terrain choice most walk `seeds` walks of `duration` s on every terrain. Costs are kJ
-# per delivered metre with 95 % bootstrap intervals over the walks; falls per 100 m walked with
-# exact Poisson intervals; slip is the distance the feet slide while in contact, per 100 m.
+# the per-terrain choice most walk `seeds` walks of `duration` s on every terrain, on the field
+# profile and, the same gaits and seeds, on lpzrobots'. Costs are kJ per delivered metre with
+# 95 % bootstrap intervals over the walks; falls per 100 m walked with exact Poisson intervals;
+# slip is the distance the feet slide while in contact, per 100 m.
 
 # %%
-studies = {p: choice.gait_study(budget, options=options[p], progress=True) for p in SHOWN}
+field_study = choice.gait_study(budget, options=options["field"], progress=True)
+studies = {"lpzrobots": gp.on_profile(field_study, budget, "lpzrobots", progress=True),
+           "field": field_study}  # fmt: skip
 summary = pd.concat([studies[p].summary.assign(profile=p) for p in SHOWN], ignore_index=True)
 save_table(summary.set_index(["profile", "terrain", "gait"]), "gait_long_walks")
 fig, axes = plt.subplots(1, len(SHOWN), figsize=(7 * len(SHOWN), 0.55 * len(terrains) + 2.5))
@@ -245,15 +248,17 @@ walked
 
 # %% [markdown]
 # ## The ablation: servos alone, ground alone, both
-# The field study's candidate gaits walk the same long walks (same seeds) on lpzrobots' physics,
-# with the datasheet servos alone, with the yielding ground alone and with both (the field
-# study's own walks). Per profile: how many gaits are each clearly best on two terrains or more,
+# The candidate gaits' long walks (their first `ablation_seeds` seeds on every profile, equal
+# samples) on lpzrobots' physics, with the datasheet servos alone, with the yielding ground alone
+# and with both. Per profile: how many gaits are each clearly best on two terrains or more,
 # how many terrains' best gaits are separated from the runner-up, the best fixed gait and what
 # the per-terrain choice saves against it, and the share of joint-steps beyond the datasheet's
 # torque-speed line (0 where the servos are the datasheet's: they cannot go beyond it).
 
 # %%
-abl = gp.ablation(studies["field"], budget, progress=True)
+parts = {p: gp.on_profile(field_study, budget, p, seeds=budget.ablation_seeds, pieces=False,
+                          progress=True) for p in ("field_servos", "field_ground")}  # fmt: skip
+abl = gp.ablation(studies | parts, budget.ablation_seeds)
 save_table(abl["table"], "gait_ablation")
 save_table(abl["summary"].set_index(["profile", "terrain", "gait"]), "gait_ablation_walks")
 piv = abl["summary"].pivot_table(index="terrain", columns=["profile", "gait"], values="cost")

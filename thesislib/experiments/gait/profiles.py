@@ -2,12 +2,16 @@
 
 - :func:`profile_options`: the realistic protocol (:data:`~thesislib.sim.REALISTIC_OPTIONS`) on
   a physics profile (:data:`~thesislib.sim.profiles.PROFILES`).
-- :func:`ablation`: the field study's candidate gaits walked long on every profile
-  (lpzrobots', datasheet servos alone, yielding ground alone, both),
-  ``budget.ablation_seeds`` walks each (the long walks' first seeds; the field study's own
-  walks of those seeds): what each part of the field profile changes in the best gait per terrain, the
-  number of clearly best gaits and the saving of the per-terrain choice. Only the candidates
-  walk (no search per profile), without pieces (no classifiers).
+- :func:`population`: the search's initial population on a profile (the cost landscape
+  without a search: what notebook 12 walks on lpzrobots' profile, shared with the search's
+  first stage).
+- :func:`on_profile`: a study's candidate gaits walked long on another profile, as a study
+  of that profile (notebook 12: the field study's candidates on lpzrobots' physics, with
+  pieces for its classifiers and missions; on the ablation's profiles, fewer walks, no pieces).
+- :func:`ablation`: the candidates' long walks on every profile (lpzrobots', datasheet servos
+  alone, yielding ground alone, both), the first ``seeds`` walks of each: what each part of the
+  field profile changes in the best gait per terrain, the number of clearly best gaits and the
+  saving of the per-terrain choice. Only the candidates walk (no search per profile).
 - :func:`landscape`: the search walks' cost against the CPG frequency and the lift (the CTr
   amplitude p2), per terrain: where servo limits and sinkage move the cheapest gait.
 - :func:`switching_mission`: the mission to record: the first of the computed missions in which
@@ -31,10 +35,18 @@ from .budget import DEFAULT_GAIT, LONG_SEED, GaitBudget
 from .choice import GaitStudy, best_fixed_gait, long_walks
 from .controllers import FilteredSwitching
 from .mission import mission, mission_outcome
-from .search import SearchResult
+from .search import SearchResult, _walk, initial_population
 from .stats import best_per_terrain, choice_gain, distinct_best, summarise
 
-__all__ = ["ABLATION", "profile_options", "ablation", "landscape", "switching_mission"]
+__all__ = [
+    "ABLATION",
+    "profile_options",
+    "population",
+    "on_profile",
+    "ablation",
+    "landscape",
+    "switching_mission",
+]
 
 #: The ablation's profiles, from lpzrobots' world to the field profile (one part at a time).
 ABLATION: tuple[str, ...] = ("lpzrobots", "field_servos", "field_ground", "field")
@@ -45,27 +57,66 @@ def profile_options(physics: str, options: RunOptions = REALISTIC_OPTIONS) -> Ru
     return replace(options, physics=check_profile(physics))
 
 
-def ablation(study: GaitStudy, budget: GaitBudget, *, progress: bool = False) -> dict:
-    """The field study's candidates on every profile of :data:`ABLATION` (module docstring).
+def population(budget: GaitBudget, options: RunOptions, *, progress: bool = False) -> SearchResult:
+    """The search's initial population (:func:`~.search.initial_population`) walked on every
+    terrain under ``options``, one search walk each (the walks :func:`~.search.search` starts
+    with, cached and shared with it): the cost landscape of a profile without its search."""
+    pop = initial_population(budget)
+    terrains = tuple(budget.terrains)
+    it = terrains
+    if progress:
+        from tqdm.auto import tqdm
+
+        it = tqdm(terrains, desc=f"gait population ({options.physics})", unit="terrain")
+    walks = pd.concat([_walk(pop, t, budget, "initial", t, 0, options=options) for t in it],
+                      ignore_index=True)  # fmt: skip
+    winners = {t: str(walks[walks.terrain == t].groupby("gait").cost.mean().idxmin())
+               for t in terrains}  # fmt: skip
+    return SearchResult(walks, {g.name: g for g in pop}, winners, terrains, ())
+
+
+def on_profile(study: GaitStudy, budget: GaitBudget, physics: str, *, seeds: int | None = None,
+               pieces: bool = True, progress: bool = False) -> GaitStudy:  # fmt: skip
+    """``study``'s candidate gaits walked long on the physics profile ``physics`` (the same
+    seeds: ``seeds`` walks per terrain and gait, default the budget's), summarised as a
+    :class:`~.choice.GaitStudy` of that profile (its search is ``study``'s: the candidates come
+    from it). ``pieces=False``: no training pieces (no classifiers)."""
+    options = profile_options(physics, study.options)
+    b = budget if seeds is None else replace(budget, seeds=check_count(seeds, "seeds"))
+    walks, training = long_walks(list(study.gaits.values()), b, options=options, pieces=pieces,
+                                 progress=progress)  # fmt: skip
+    summary = summarise(walks, robot_mass())
+    best = best_per_terrain(summary, DEFAULT_GAIT)
+    table = best.best_gait.to_dict()
+    fixed = best_fixed_gait(summary)
+    return GaitStudy(budget=b, search=study.search, gaits=dict(study.gaits), walks=walks,
+                     summary=summary, best=best, table=table, best_fixed=fixed,
+                     distinct=distinct_best(summary), gain=choice_gain(walks, table, fixed),
+                     training=training, options=options)  # fmt: skip
+
+
+def ablation(studies: dict, seeds: int) -> dict:
+    """The ablation's table from the long walks of the same candidates on every profile of
+    :data:`ABLATION` (``studies``: profile -> :class:`~.choice.GaitStudy`, e.g. of
+    :func:`on_profile`), each cut to its first ``seeds`` walks per terrain and gait (equal
+    samples: the intervals, and so what counts as clearly best, compare).
 
     Returns ``{"summary": DataFrame (profile, terrain, gait, stats.summarise columns),
     "table": DataFrame, one row per profile: distinct (gaits clearly best on >= 2 terrains),
-    wins, best gaits (terrain -> gait), best fixed gait, the per-terrain choice's saving
-    against it with its interval, walks, falls, beyond (share of joint-steps beyond the
-    datasheet's torque-speed line)}``.
+    wins, best_gaits (different best gaits), separated (terrains whose best is clear of the
+    runner-up), best fixed gait, the per-terrain choice's saving against it with its interval,
+    walks, falls, beyond (share of joint-steps beyond the datasheet's torque-speed line)}``.
     """
-    gaits = list(study.gaits.values())
-    short = replace(budget, seeds=min(budget.ablation_seeds, budget.seeds))
+    seeds = check_count(seeds, "seeds")
+    missing = [p for p in ABLATION if p not in studies]
+    if missing:
+        raise ValueError(
+            f"the ablation needs a study of every profile {ABLATION}; missing {missing}"
+        )
     frames, rows = [], []
     for p in ABLATION:
-        if (
-            p == study.physics
-        ):  # the study's own long walks of the same seeds (a walk is its seed's)
-            first = (study.walks.seed - LONG_SEED) % 1000 < short.seeds
-            walks = study.walks[first.to_numpy()]
-        else:
-            walks, _ = long_walks(gaits, short, options=profile_options(p, study.options),
-                                  pieces=False, progress=progress)  # fmt: skip
+        w = studies[p].walks
+        walks = w[((w.seed - LONG_SEED) % 1000 < seeds).to_numpy()]
         summary = summarise(walks, robot_mass())
         best = best_per_terrain(summary, DEFAULT_GAIT)
         fixed = best_fixed_gait(summary)
