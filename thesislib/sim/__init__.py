@@ -2,6 +2,7 @@
 
 This replaces the thesis's lpzrobots/ODE simulation. The package's modules, bottom up:
 :mod:`~thesislib.sim.physics` (terrain features onto floor parameters),
+:mod:`~thesislib.sim.profiles` (the physics profiles: lpzrobots', the default, and ``field``),
 :mod:`~thesislib.sim.model` (the compiled scene, protocol constants, model hash),
 :mod:`~thesislib.sim.failures` (why runs are dropped), :mod:`~thesislib.sim.batch` (seeded
 draws and the rollout-batch engine :class:`Runner`), :mod:`~thesislib.sim.runs`
