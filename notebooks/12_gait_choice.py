@@ -299,7 +299,12 @@ clf_table
 # the believed terrain's gait, at most once per `DWELL` s of the new gait's classifier outputs;
 # the oracle walks the true terrain's gait at once. A mission fails when the robot falls, leaves
 # the ground or misses the time budget; its cost is the electrical energy of all missions over
-# the metres of the finished ones.
+# the metres of the finished ones. A walk is simulated until its outcome is decided (first a
+# third of the budget, the whole budget when that does not decide it: the same outcome and
+# energy). MuJoCo prints `Nan, Inf or huge value in QACC ... The simulation is unstable` below
+# when a walk breaks down (after a fall, or driven off the ground): MuJoCo resets it, and the
+# mission rule counts it failed from its first broken tick (`sim_error`, or the fall or the
+# departure that came first).
 
 # %%
 results, costs = {}, {}

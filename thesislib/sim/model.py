@@ -208,14 +208,20 @@ def terraced_field(seed, nrow: int, ncol: int) -> np.ndarray:
     f = np.zeros((nrow, ncol))
     p = np.array(FIELD_FRACTIONS[1:]) / (1.0 - FIELD_FRACTIONS[0])
     levels = np.array(FIELD_LEVELS[1:])
+    # Generator.choice(len(levels), p=p) is one uniform draw against p's normalised cumulative
+    # sum; drawn so here (the same numbers, a third of the time: most of it was choice's checks)
+    cdf = p.cumsum()
+    cdf /= cdf[-1]
+    integers, uniform = rng.integers, rng.random
+    w_lo, w_hi, d_lo, d_hi = BRICK_WIDTH[0], BRICK_WIDTH[1] + 1, BRICK_DEPTH[0], BRICK_DEPTH[1] + 1
     painted = 0.0
     target = -np.log(FIELD_FRACTIONS[0]) * nrow * ncol  # Poisson cover: exp(-area/N) = fraction
     while painted < target:
-        w = int(rng.integers(BRICK_WIDTH[0], BRICK_WIDTH[1] + 1))
-        d = int(rng.integers(BRICK_DEPTH[0], BRICK_DEPTH[1] + 1))
-        c = int(rng.integers(-w + 1, ncol))
-        r = int(rng.integers(-d + 1, nrow))
-        f[max(r, 0) : r + d, max(c, 0) : c + w] = levels[rng.choice(len(levels), p=p)]
+        w = int(integers(w_lo, w_hi))
+        d = int(integers(d_lo, d_hi))
+        c = int(integers(-w + 1, ncol))
+        r = int(integers(-d + 1, nrow))
+        f[max(r, 0) : r + d, max(c, 0) : c + w] = levels[int(cdf.searchsorted(uniform(), "right"))]
         painted += w * d
     return f
 

@@ -163,18 +163,49 @@ def mission_outcome(run, m: Mission) -> dict:
     }
 
 
+#: The first try of a mission walk lasts this share of the time budget (:func:`_walk_to_end`).
+FIRST_TRY = 1 / 3
+
+
+def _walk_to_end(m: Mission, options, gait=None, make=None):
+    """A walk of mission ``m`` (``gait``, or the controller ``make(layout)`` builds), long enough
+    for its outcome: first :data:`FIRST_TRY` of the budget, the whole budget only when that
+    walk's outcome is not decided well before its end. The walk's draws do not depend on its
+    length (a shorter walk is a prefix of the longer one) and the terrain under the trunk is
+    judged on its path averaged over one CPG period (centred), so an outcome decided more than a
+    period before the short walk's end is the full walk's: the same outcome, tick and energy.
+    Returns ``(CourseRun, outcome dict, controller or None)``."""
+    from ...robot.cpg import cpg_period
+
+    short = round(m.budget * FIRST_TRY, 1)
+    for duration in (short, m.budget) if short < m.budget else (m.budget,):
+        lay = replace(m.layout, duration=duration)
+        ctl = None if make is None else make(lay)
+        if ctl is None:
+            run = simulate_course(lay, m.seed, options, gait=gait, keep_trajectory=False)
+        else:
+            run = simulate_course(lay, m.seed, options, controller=ctl, keep_trajectory=False)
+        out = mission_outcome(run, replace(m, layout=lay))
+        gaits = ctl.gaits if ctl is not None else (get_gait(gait),)
+        margin = max(int(round(cpg_period(g.cpg))) for g in gaits) + 2
+        if duration >= m.budget or (out["outcome"] != "timeout"
+                                    and out["end_tick"] + margin <= lay.n_samples):  # fmt: skip
+            return run, out, ctl
+    raise AssertionError("unreachable")
+
+
 def _walks(m: Mission, table, best_fixed, classifiers, options, dwells):
-    """Every controller's walk of one mission: name -> (CourseRun, controller or None)."""
-    lay, s = m.layout, m.seed
+    """Every controller's walk of one mission: name -> (outcome dict, controller or None)."""
     out = {}
     for d in dwells:
-        ctl = FilteredSwitching(table, classifiers, dwell=d, default=best_fixed)
         name = "switching" if d == DWELL else f"switching_dwell{d:g}"
-        out[name] = (simulate_course(lay, s, options, controller=ctl, keep_trajectory=False), ctl)
-    ctl = Oracle(table, lay, default=best_fixed)
-    out["oracle"] = (simulate_course(lay, s, options, controller=ctl, keep_trajectory=False), ctl)
+        make = lambda _, d=d: FilteredSwitching(table, classifiers, dwell=d, default=best_fixed)  # noqa: E731
+        out[name] = _walk_to_end(m, options, make=make)[1:]
+    out["oracle"] = _walk_to_end(
+        m, options, make=lambda lay: Oracle(table, lay, default=best_fixed)
+    )[1:]
     for name, g in (("best_fixed", best_fixed), ("default", DEFAULT_GAIT)):
-        out[name] = (simulate_course(lay, s, options, gait=g, keep_trajectory=False), None)
+        out[name] = _walk_to_end(m, options, gait=g)[1:]
     return out
 
 
@@ -232,8 +263,8 @@ def run_missions(
         def compute(m=m):
             rows = []
             walks = _walks(m, table_gaits, best, classifiers, options, dwells)
-            for name, (run, _) in walks.items():
-                rows.append({"controller": name, **mission_outcome(run, m)})
+            for name, (outcome, _) in walks.items():
+                rows.append({"controller": name, **outcome})
             return pd.DataFrame(rows)
 
         if not cache:
