@@ -52,3 +52,20 @@ def test_candidates_on_another_profile_and_the_ablation():
     assert t.loc["field_servos", "beyond"] < t.loc["lpzrobots", "beyond"] + 1e-3
     with pytest.raises(ValueError, match="missing \\['field_ground'\\]"):
         gp.ablation({"lpzrobots": lpz, "field": field, "field_servos": parts["field_servos"]}, 1)
+
+
+def test_a_mission_walk_stopped_early_has_the_whole_walks_outcome():
+    from thesislib.experiments.gait import controllers, mission
+    from thesislib.sim import REALISTIC_OPTIONS, simulate_course
+
+    m = mission.mission(60_001, 2, ("concrete", "ice"))
+    table = {"concrete": "tripod_fast", "ice": "tripod"}
+    early = []
+    for gait, make in (("tripod_fast", None), (None, lambda lay: controllers.Oracle(table, lay))):
+        run, out, _ = mission._walk_to_end(m, REALISTIC_OPTIONS, gait=gait, make=make)
+        full = simulate_course(m.layout, m.seed, REALISTIC_OPTIONS, gait=gait,
+                               controller=None if make is None else make(m.layout),
+                               keep_trajectory=False)  # fmt: skip
+        assert out == mission.mission_outcome(full, m)
+        early.append(len(run.truth) < len(full.truth))
+    assert early[0]  # the fast gait's walk finished within the first try: stopped early
