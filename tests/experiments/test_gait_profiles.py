@@ -58,8 +58,8 @@ def test_a_mission_walk_stopped_early_has_the_whole_walks_outcome():
     from thesislib.experiments.gait import controllers, mission
     from thesislib.sim import REALISTIC_OPTIONS, simulate_course
 
-    m = mission.mission(60_001, 2, ("concrete", "ice"))
-    table = {"concrete": "tripod_fast", "ice": "tripod"}
+    m = mission.mission(60_002, 2, ("concrete", "mud"))
+    table = {"concrete": "tripod_fast", "mud": "tripod"}
     early = []
     for gait, make in (("tripod_fast", None), (None, lambda lay: controllers.Oracle(table, lay))):
         run, out, _ = mission._walk_to_end(m, REALISTIC_OPTIONS, gait=gait, make=make)
