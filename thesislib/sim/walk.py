@@ -108,6 +108,8 @@ class CourseRun:
     gaits : tuple of str
     mass : float
         The robot's mass (kg).
+    physics : str
+        The physics profile it walked on (:data:`~thesislib.sim.profiles.PROFILES`).
     """
 
     layout: CourseLayout
@@ -128,6 +130,7 @@ class CourseRun:
     electrical_parts: np.ndarray = field(repr=False, default=None)
     beyond_envelope: np.ndarray = field(repr=False, default=None)
     sound_ticks: int = -1
+    physics: str = "lpzrobots"
 
     @property
     def electrical(self) -> np.ndarray:
@@ -291,6 +294,7 @@ def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None
         electrical_parts=electrical,
         beyond_envelope=beyond,
         sound_ticks=sound,
+        physics=w.options.physics,
     )
 
 

@@ -62,6 +62,7 @@ def _course_text(run, classifier) -> str:
     return (
         f"terrain index: {index}\n\n"
         f"patches: {' → '.join(run.layout.terrains)} (course seed {run.seed})\n\n"
+        f"physics profile: {getattr(run, 'physics', 'lpzrobots')}\n\n"
         f"gait index: {gaits}\n\n{about}"
     )
 
