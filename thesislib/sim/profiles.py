@@ -29,8 +29,9 @@ joint ``damping``                     the back-EMF, stall torque / no-load speed
                                       dt 0.01 s), and a saturated joint's discrete steady speed
                                       is exactly the line's
 actuator ``kp``, ``kv``               the position loop, kept from the lpzrobots profile (the
-                                      datasheet's compliance slope, ~325 N m/rad, is beyond what
-                                      dt 0.01 s integrates stably with these light legs)
+                                      datasheet gives a compliance slope, not a torque gain;
+                                      taken as one, ~325 N m/rad, the light FTi joint would
+                                      ring at the step rate at dt 0.01 s: the robot's README)
 the targets                           lpzrobots' unloaded servo path plus the loop's velocity
                                       feed-forward ``(damping / kp) x path speed``
                                       (:func:`feedforward`): unloaded, a joint follows the same
