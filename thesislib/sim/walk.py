@@ -13,6 +13,7 @@ layouts open loop in one ``mujoco.rollout`` call (threads; the same bytes as one
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, replace
 
 import mujoco
@@ -157,6 +158,9 @@ class CourseRun:
         return np.arctan2(self.cpg[:, 1], self.cpg[:, 0])
 
 
+_period = functools.cache(cpg_period)  # a CPG's period (frozen parameters), once per process
+
+
 def _leg_dofs(model: mujoco.MjModel) -> np.ndarray:
     jnt = model.actuator_trnid[:, 0]
     return model.jnt_dofadr[jnt].astype(int)
@@ -259,7 +263,7 @@ def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None
                              tolerance=1e-9 if damping.any() else 0.0)  # fmt: skip
     beyond = beyond.reshape(n, CONTROL_INTERVAL * beyond.shape[1]).mean(axis=1)
     trunk = extras["trunk_pos"].astype(float)
-    period = cpg_period(w.cpg0)
+    period = _period(w.cpg0)
     truth = w.layout.terrain_at(_smooth_path(trunk[:, :2], int(round(period))))
     bad = ~(np.isfinite(state).all(axis=1) & np.isfinite(sens).all(axis=1))
     # MuJoCo's instability warning resets the state: time stops advancing by dt
