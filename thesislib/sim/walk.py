@@ -13,6 +13,7 @@ layouts open loop in one ``mujoco.rollout`` call (threads; the same bytes as one
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field, replace
 
 import mujoco
@@ -35,6 +36,7 @@ from .model import (
     VELOCITY_GAIN,
     _base,
 )
+from .profiles import apply_servos, feedforward, profile_parts
 
 __all__ = [
     "CourseRun",
@@ -107,6 +109,8 @@ class CourseRun:
     gaits : tuple of str
     mass : float
         The robot's mass (kg).
+    physics : str
+        The physics profile it walked on (:data:`~thesislib.sim.profiles.PROFILES`).
     """
 
     layout: CourseLayout
@@ -127,6 +131,7 @@ class CourseRun:
     electrical_parts: np.ndarray = field(repr=False, default=None)
     beyond_envelope: np.ndarray = field(repr=False, default=None)
     sound_ticks: int = -1
+    physics: str = "lpzrobots"
 
     @property
     def electrical(self) -> np.ndarray:
@@ -151,6 +156,9 @@ class CourseRun:
     def phase(self) -> np.ndarray:
         """CPG phase ``atan2(o2, o1)`` of every tick (rad), shape (n_samples,)."""
         return np.arctan2(self.cpg[:, 1], self.cpg[:, 0])
+
+
+_period = functools.cache(cpg_period)  # a CPG's period (frozen parameters), once per process
 
 
 def _leg_dofs(model: mujoco.MjModel) -> np.ndarray:
@@ -199,6 +207,7 @@ def _prepare(layout, seed, options, gait, controller) -> _Walk:
     base = _base()
     draw = _draw_course(layout, seed, replace(options, cpg=cpg0))
     model = _compile(layout, draw)
+    apply_servos(model, base, options.physics)
     if model.nsensordata != base.model.nsensordata or model.nq != base.model.nq:
         raise RuntimeError("course model's sensors differ from the robot's (scene changed?)")
     data = mujoco.MjData(model)
@@ -222,6 +231,8 @@ def _open_loop_inputs(w: _Walk):
     if w.draw.ctrl_noise is not None:
         cmd = cmd + w.draw.ctrl_noise
     ctrl = servo_targets(cmd[None], w.base)[0]
+    if profile_parts(w.options.physics)[0]:  # the datasheet servos' velocity feed-forward
+        ctrl = feedforward(ctrl, w.model, DT, w.base.drop_ctrl)
     init = np.empty(mujoco.mj_stateSize(w.model, _STATE_SPEC))
     mujoco.mj_getState(w.model, w.data, init, _STATE_SPEC)
     return init, ctrl, cpg
@@ -238,6 +249,9 @@ def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None
     nq, nv = model.nq, model.nv
     qvel = state[:, 1 + nq : 1 + nq + nv][:, _leg_dofs(model)]
     force = sens[:, base.extra_cols["actuator_force"]]
+    damping = model.dof_damping[_leg_dofs(model)]
+    if damping.any():  # datasheet servos: the output torque is the loop's minus the back-EMF's
+        force = force - damping * qvel
     work = np.abs(force * qvel).sum(axis=1) * DT  # J per physics step
     energy = work.reshape(n, CONTROL_INTERVAL).sum(axis=1)
     finite = np.isfinite(force).all(axis=1) & np.isfinite(qvel).all(axis=1)
@@ -245,10 +259,11 @@ def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None
     parts = np.stack([p[k] for k in ENERGY_PARTS], axis=1) * DT
     electrical = parts.reshape(n, CONTROL_INTERVAL, len(ENERGY_PARTS)).sum(axis=1)
     beyond = beyond_envelope(np.where(finite[:, None], force, 0.0),
-                             np.where(finite[:, None], qvel, 0.0))  # fmt: skip
+                             np.where(finite[:, None], qvel, 0.0),
+                             tolerance=1e-9 if damping.any() else 0.0)  # fmt: skip
     beyond = beyond.reshape(n, CONTROL_INTERVAL * beyond.shape[1]).mean(axis=1)
     trunk = extras["trunk_pos"].astype(float)
-    period = cpg_period(w.cpg0)
+    period = _period(w.cpg0)
     truth = w.layout.terrain_at(_smooth_path(trunk[:, :2], int(round(period))))
     bad = ~(np.isfinite(state).all(axis=1) & np.isfinite(sens).all(axis=1))
     # MuJoCo's instability warning resets the state: time stops advancing by dt
@@ -283,6 +298,7 @@ def _finish(w: _Walk, state, sens, cpg, gait_index, keep_trajectory, values=None
         electrical_parts=electrical,
         beyond_envelope=beyond,
         sound_ticks=sound,
+        physics=w.options.physics,
     )
 
 
@@ -331,8 +347,9 @@ def simulate_course(
         )
         return _finish(w, state[0], sens[0], cpg, np.zeros(n, np.int16), keep_trajectory)
     state, sens, values, extras, cpg, gait_index = _closed_loop(
-        w.model, w.data, w.base, w.gaits, controller, w.draw, n, w.noise, layout
-    )
+        w.model, w.data, w.base, w.gaits, controller, w.draw, n, w.noise, layout,
+        profile_parts(w.options.physics)[0],
+    )  # fmt: skip
     return _finish(w, state, sens, cpg, gait_index, keep_trajectory, values, extras)
 
 
@@ -409,8 +426,9 @@ def _tick_values(base, layout, draw, s: np.ndarray, noise: np.ndarray | None):
     return values, extras
 
 
-def _closed_loop(model, data, base, gaits, controller, draw, n, noise, layout):
-    """Step the walk tick by tick, the controller choosing each tick's gait."""
+def _closed_loop(model, data, base, gaits, controller, draw, n, noise, layout, servos=False):
+    """Step the walk tick by tick, the controller choosing each tick's gait (``servos``: the
+    datasheet servos' velocity feed-forward, as :func:`~thesislib.sim.profiles.feedforward`)."""
     nstate = mujoco.mj_stateSize(model, _STATE_SPEC)
     n_steps = n * CONTROL_INTERVAL
     state = np.empty((n_steps, nstate))
@@ -430,6 +448,10 @@ def _closed_loop(model, data, base, gaits, controller, draw, n, noise, layout):
     cpg_out = np.empty((n, 2))
     gait_index = np.empty(n, dtype=np.int16)
     controller.reset()
+    ff = None
+    if servos:
+        jnt = model.actuator_trnid[:, 0]
+        ff = model.dof_damping[model.jnt_dofadr[jnt]] / model.actuator_gainprm[:, 0] / DT
     for k in range(n):
         o = _cpg_step(o, cpgs[g])
         cpg_out[k] = o
@@ -438,8 +460,9 @@ def _closed_loop(model, data, base, gaits, controller, draw, n, noise, layout):
         if draw.ctrl_noise is not None:
             cmd = cmd + draw.ctrl_noise[k]
         for j in range(CONTROL_INTERVAL):
+            prev = cur.copy()
             cur += gain * (goal - cur)
-            data.ctrl[:] = cur
+            data.ctrl[:] = cur if ff is None else cur + ff * (cur - prev)
             mujoco.mj_step(model, data)
             i = k * CONTROL_INTERVAL + j
             mujoco.mj_getState(model, data, state[i], _STATE_SPEC)

@@ -81,6 +81,7 @@ def _course_text(run, classifier, stop: str | None, power: bool = False) -> str:
     )
     text = (
         f"patches: {' → '.join(run.layout.terrains)} (course seed {run.seed})\n\n"
+        f"physics profile: {getattr(run, 'physics', 'lpzrobots')}\n\n"
         f"gaits: {' · '.join(run.gaits)}\n\n{about}"
     )
     if power:
