@@ -53,6 +53,10 @@ __all__ = [
     "MAX_PATCHES",
     "MAX_GROUND_CELLS",
     "MAX_DURATION",
+    "STRIP_LENGTH",
+    "OUTDOOR_LENGTH",
+    "OUTDOOR_WIDTH",
+    "OUTDOOR_BEHIND",
     "strip_course",
     "course_model",
 ]
@@ -78,6 +82,19 @@ MAX_GROUND_CELLS = 4_000_000
 #: Longest walk (s): one hour, 36,000 ticks and 360,000 physics steps (the trajectory alone is
 #: 72 MB); the studies walk 5-60 s.
 MAX_DURATION = 3600.0
+#: strip_course's default strip length (m): barely longer than the robot's footprint plus one
+#: 40-tick window (a stress case; the gait missions walk it).
+STRIP_LENGTH = (0.6, 0.9)
+#: Patch lengths (m) of the size a robot meets outdoors: a lawn, a gravel path or a sand patch
+#: is metres long (the online evaluation's default).
+OUTDOOR_LENGTH = (2.0, 6.0)
+#: Width (m) of outdoor courses: the open-loop gait does not keep its heading over metres (it
+#: turns 20-70 degrees per 5 s on gravel, rock and sand; measured on 8 courses of 4 patches of
+#: 2-6 m, lateral drift up to 7 m in 200-370 s), so the strips reach 15 m to either side.
+OUTDOOR_WIDTH = 30.0
+#: Ground (m) of the first strip behind the start on outdoor courses (a robot that turns round
+#: must not fall off the back).
+OUTDOOR_BEHIND = 5.0
 
 
 @dataclass(frozen=True)
@@ -243,10 +260,11 @@ def strip_course(
     seed: int,
     n_patches: int = 4,
     terrains=None,
-    length: tuple[float, float] = (0.6, 0.9),
+    length: tuple[float, float] = STRIP_LENGTH,
     width: float = 4.0,
     heading_spread: float = np.radians(5.0),
     terrain_noise: float = 0.0,
+    behind: float = 0.0,
 ) -> CourseLayout:
     """A seeded course: ``n_patches`` strips along +x, each a different terrain than the last.
 
@@ -256,7 +274,13 @@ def strip_course(
     2 m wide strips let 8 of 30 walks fall off the side. The robot starts :data:`FOOTPRINT_RADIUS` + 5 cm into
     the first strip at a random ``y`` within +-0.1 m and a heading within ``heading_spread`` of
     +x; the duration is the time to reach the middle of the last strip at
-    :data:`NOMINAL_SPEED`, and the last strip is long enough for :data:`MAX_SPEED`.
+    :data:`NOMINAL_SPEED`, and the last strip is long enough for :data:`MAX_SPEED`. ``behind``
+    (m) extends the first strip behind its start (its drawn length counts from 0); outdoor
+    courses use :data:`OUTDOOR_LENGTH`, :data:`OUTDOOR_WIDTH` and :data:`OUTDOOR_BEHIND`.
+
+    Bad lengths (not two finite numbers, ``min <= 0``, ``max < min``) raise ``ValueError``
+    naming the value, as does a layout whose patches would leave the robot off the ground
+    (:class:`CourseLayout`).
     """
     seed = check_seed(seed)
     n_patches = check_count(n_patches, "n_patches", maximum=MAX_PATCHES)
@@ -275,8 +299,12 @@ def strip_course(
         )
     lo, hi = check_vector(length, "length", 2, hint="(min, max) strip length in metres")
     if not (0 < lo <= hi):
-        raise ValueError(f"length must be (min, max) with 0 < min <= max, got {length}")
+        raise ValueError(
+            f"length must be (min, max) strip lengths in metres with 0 < min <= max, got "
+            f"{tuple(length)}" + (": max < min" if lo > 0 and hi < lo else ": min <= 0")
+        )
     width = check_number(width, "width", above=0.0, hint="the strips' width in metres")
+    behind = check_number(behind, "behind", 0.0, hint="metres of ground behind the first strip")
     heading_spread = check_number(
         heading_spread, "heading_spread", 0.0, np.pi, hint="radians either side of +x"
     )
@@ -296,6 +324,8 @@ def strip_course(
     reach = x_start + MAX_SPEED * duration + FOOTPRINT_RADIUS + 0.05
     edges[-1] = max(edges[-1], reach)
     half = width / 2
+    if behind > 0:
+        edges[0] = -behind
     patches = tuple(
         Patch(t, float(a), float(b), -half, half)
         for t, a, b in zip(names, edges[:-1], edges[1:], strict=True)

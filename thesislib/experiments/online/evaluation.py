@@ -28,7 +28,14 @@ from ...checks import check_count, check_number, check_type
 from ...features.online import sliding_features
 from ...robot.cpg import TABLE_4_2, cpg_period
 from ...sim import REALISTIC_OPTIONS, RunOptions
-from ...sim.course import CourseLayout, Patch, strip_course
+from ...sim.course import (
+    OUTDOOR_BEHIND,
+    OUTDOOR_LENGTH,
+    OUTDOOR_WIDTH,
+    CourseLayout,
+    Patch,
+    strip_course,
+)
 from ...sim.walk import CourseRun, simulate_course
 from ...terrains import TERRAIN_NAMES, check_terrain
 from .classifier import OnlineClassifier
@@ -47,7 +54,10 @@ __all__ = [
     "GAIT_PERIOD",
     "FEET_ON_PATCH",
     "feet_truth",
+    "six_feet_since",
+    "evaluate_beliefs",
     "single_terrain_walks",
+    "OUTDOOR",
 ]
 
 #: The CPG's period (s) at the default tripod (about 2.65 s): latencies in gait periods.
@@ -141,6 +151,14 @@ class CourseEvaluation:
         t = self.ticks
         return float((t.truth == t.pred).mean())
 
+    def settled_on_patch(self, after: float = GAIT_PERIOD) -> float:
+        """Per-tick accuracy over the ticks at least ``after`` seconds (default one stride)
+        after all six feet first stood on the current patch (the feet's truth), up to the next
+        boundary: the robot wholly on one patch (the ticks need the ``six_since`` column,
+        :func:`evaluate_beliefs`)."""
+        t = self.ticks[self.ticks.six_since >= after]
+        return float((t.truth == t.pred).mean())
+
     def settled_accuracy(self, after: float = 4.0) -> float:
         """Per-tick accuracy over ticks at least ``after`` seconds past the last boundary (a
         40-step window lies wholly on the trunk's terrain after 4 s)."""
@@ -156,19 +174,29 @@ class CourseEvaluation:
         return float(np.quantile(self.detections.detect_s, 0.9, method="inverted_cdf"))
 
 
-def course_layouts(n: int, n_patches: int, seed: int = COURSE_SEED) -> list:
-    """The seeded evaluation layouts (:func:`~thesislib.sim.course.strip_course`)."""
+#: :func:`course_layouts`' keywords for courses of outdoor patch sizes (2-6 m strips, 30 m wide,
+#: 5 m of ground behind the start; :data:`~thesislib.sim.course.OUTDOOR_LENGTH`).
+OUTDOOR = {"length": OUTDOOR_LENGTH, "width": OUTDOOR_WIDTH, "behind": OUTDOOR_BEHIND}
+
+
+def course_layouts(n: int, n_patches: int, seed: int = COURSE_SEED, **strips) -> list:
+    """The seeded evaluation layouts (:func:`~thesislib.sim.course.strip_course` with
+    ``strips``, e.g. :data:`OUTDOOR`; default its 0.6-0.9 m strips)."""
     n = check_count(n, "n", hint="courses")
-    return [strip_course(seed + i, n_patches) for i in range(n)]
+    return [strip_course(seed + i, n_patches, **strips) for i in range(n)]
 
 
 def simulate_courses(
-    n: int, n_patches: int, seed: int = COURSE_SEED, options: RunOptions = REALISTIC_OPTIONS
+    n: int,
+    n_patches: int,
+    seed: int = COURSE_SEED,
+    options: RunOptions = REALISTIC_OPTIONS,
+    **strips,
 ) -> list[CourseRun]:
     """Walks across :func:`course_layouts`, course ``i`` simulated with seed ``seed + i``;
     walks that flipped or left the ground are left out."""
     out = []
-    for i, layout in enumerate(course_layouts(n, n_patches, seed)):
+    for i, layout in enumerate(course_layouts(n, n_patches, seed, **strips)):
         run = simulate_course(layout, seed + i, options, keep_trajectory=False)
         if run.reason == 0:
             out.append(run)
@@ -201,6 +229,74 @@ def _since(truth: np.ndarray) -> np.ndarray:
     return (idx - bnd[np.searchsorted(bnd, idx, side="right") - 1]) * 0.1
 
 
+def six_feet_since(run: CourseRun, truth: np.ndarray) -> np.ndarray:
+    """Seconds (n_ticks,) since all six feet first stood on the patch of ``truth`` (the terrain
+    decided per tick) during its current stretch; -1 while they have not (yet)."""
+    check_type(run, "run", CourseRun)
+    feet = np.asarray(run.extras["foot_pos"], dtype=float).reshape(len(run.truth), 6, 3)
+    under = run.layout.terrain_at(feet[..., :2])  # (n_ticks, 6)
+    truth = np.asarray(truth)
+    all6 = (under == truth[:, None]).all(axis=1) & (truth >= 0)
+    out = np.full(len(truth), -1.0)
+    start = -1
+    for i in range(len(truth)):
+        if i and truth[i] != truth[i - 1]:
+            start = -1
+        if start < 0 and all6[i]:
+            start = i
+        if start >= 0:
+            out[i] = (i - start) * 0.1
+    return out
+
+
+def evaluate_beliefs(
+    beliefs: list, runs: list[CourseRun], truth: str = "feet", decisions: list | None = None
+) -> CourseEvaluation:
+    """:class:`CourseEvaluation` of per-tick beliefs (one (n_ticks, n_classes) array per run,
+    NaN rows where there is none), decided by their argmax (or given ``decisions``, one
+    (n_ticks,) int array per run, -1 where none)."""
+    from .filtering import winners
+
+    if isinstance(runs, CourseRun) or not hasattr(runs, "__len__") or not len(runs):
+        raise ValueError("runs must be a non-empty list of CourseRun (simulate_courses)")
+    if len(beliefs) != len(runs):
+        raise ValueError(f"beliefs must hold one array per run, got {len(beliefs)} for {len(runs)}")
+    if truth not in ("trunk", "feet"):
+        raise ValueError(f"truth must be 'trunk' or 'feet', got {truth!r}")
+    ticks, dets = [], []
+    for c, (run, src) in enumerate(zip(runs, beliefs, strict=True)):
+        check_type(run, f"runs[{c}]", CourseRun, "a CourseRun (thesislib.sim.simulate_course)")
+        src = np.asarray(src, dtype=float)
+        if src.shape != (len(run.truth), len(TERRAIN_NAMES)):
+            raise ValueError(
+                f"beliefs[{c}] must be ({len(run.truth)}, {len(TERRAIN_NAMES)}), got {src.shape}"
+            )
+        pred = winners(src) if decisions is None else np.asarray(decisions[c], dtype=int)
+        ok = pred >= 0
+        conf = np.where(ok, np.nan_to_num(src).max(axis=1), np.nan)
+        t = run.truth if truth == "trunk" else feet_truth(run)
+        sel = ok & (t >= 0)
+        six = six_feet_since(run, t) if "foot_pos" in run.extras else np.full(len(t), -1.0)
+        ticks.append(
+            pd.DataFrame(
+                {
+                    "course": c,
+                    "tick": np.flatnonzero(sel),
+                    "time": run.time[sel],
+                    "truth": t[sel],
+                    "pred": pred[sel],
+                    "confidence": conf[sel],
+                    "since": _since(t)[sel],
+                    "six_since": six[sel],
+                }
+            )
+        )
+        d = detection_times(pred, t)
+        d.insert(0, "course", c)
+        dets.append(d)
+    return CourseEvaluation(pd.concat(ticks, ignore_index=True), pd.concat(dets), list(runs))
+
+
 def evaluate_courses(
     clfs: dict, runs: list[CourseRun], rule: str = "raw", truth: str = "trunk", **params
 ) -> dict[str, CourseEvaluation]:
@@ -226,33 +322,13 @@ def evaluate_courses(
         raise ValueError(f"truth must be 'trunk' or 'feet', got {truth!r}")
     out = {}
     for name, clf in clfs.items():
-        ticks, dets = [], []
-        for c, run in enumerate(runs):
+        beliefs, decisions = [], []
+        for run in runs:
             p = clf.predict_run(run)
             pred, belief = decide(p, rule, window_ticks=clf.window, **params)
-            src = belief if belief is not None else p
-            ok = pred >= 0
-            conf = np.where(ok, np.nan_to_num(src).max(axis=1), np.nan)
-            t = run.truth if truth == "trunk" else feet_truth(run)
-            sel = ok & (t >= 0)
-            since = _since(t)
-            ticks.append(
-                pd.DataFrame(
-                    {
-                        "course": c,
-                        "tick": np.flatnonzero(sel),
-                        "time": run.time[sel],
-                        "truth": t[sel],
-                        "pred": pred[sel],
-                        "confidence": conf[sel],
-                        "since": since[sel],
-                    }
-                )
-            )
-            d = detection_times(pred, t)
-            d.insert(0, "course", c)
-            dets.append(d)
-        out[name] = CourseEvaluation(pd.concat(ticks, ignore_index=True), pd.concat(dets), runs)
+            beliefs.append(belief if belief is not None else p)
+            decisions.append(pred)
+        out[name] = evaluate_beliefs(beliefs, runs, truth, decisions)
     return out
 
 
