@@ -31,6 +31,7 @@ __all__ = [
     "cpg_phase",
     "phase_bins",
     "window_features",
+    "fold_window",
     "feature_labels",
     "sliding_features",
     "OnlineFeatures",
@@ -131,6 +132,32 @@ def window_features(values, phase, n_bins: int = N_PHASE_BINS) -> np.ndarray:
     out = np.concatenate([binned, mean[:, :, None], std[:, :, None]], axis=2)
     out = out.reshape(len(v), -1)
     return out[0] if single else out
+
+
+def fold_window(values: np.ndarray, phase: np.ndarray, n_bins: int = N_PHASE_BINS) -> np.ndarray:
+    """:func:`window_features` of one window, lean (for a robot's tick: a matrix product in
+    place of the batched sums; equal to it within rounding).
+
+    ``values`` (window, n_channels) float64 and ``phase`` (window,) radians in [-pi, pi], both
+    already checked (finite); returns (n_channels * (n_bins + 2),).
+    """
+    w, c = values.shape
+    b = np.floor((phase + np.pi) * (n_bins / (2 * np.pi))).astype(np.intp) % n_bins
+    onehot = np.zeros((n_bins, w))
+    onehot[b, np.arange(w)] = 1.0
+    counts = onehot.sum(axis=1)  # (k,)
+    sums = onehot @ values  # (k, c)
+    mean = values.sum(axis=0) * (1.0 / w)
+    out = np.empty((c, n_bins + 2))
+    if (counts > 0).all():
+        out[:, :n_bins] = (sums / counts[:, None]).T
+    else:
+        out[:, :n_bins] = np.where(counts[:, None] > 0, sums / np.maximum(counts, 1)[:, None],
+                                   mean[None, :]).T  # fmt: skip
+    out[:, n_bins] = mean
+    var = (values * values).sum(axis=0) * (1.0 / w) - mean * mean
+    out[:, n_bins + 1] = np.sqrt(np.maximum(var, 0.0))
+    return out.reshape(-1)
 
 
 def feature_labels(channels: Sequence[str], n_bins: int = N_PHASE_BINS) -> list[str]:

@@ -151,59 +151,62 @@ def stride_features(x, progress) -> np.ndarray:
         raise ValueError(
             f"a stride needs x (ticks, legs, 4) and progress (ticks,), got {x.shape} and {q.shape}"
         )
-    m = len(x)
+    m, n_legs = x.shape[0], x.shape[1]
     if m < MIN_STRIDE_TICKS:
         raise ValueError(
             f"a stride needs at least {MIN_STRIDE_TICKS} ticks (3/4 of the gait's "
             f"{STRIDE_TICKS:.1f}-tick stride), got a window of {m}"
         )
-    if not np.isfinite(x).all():
+    total = x.sum(axis=0)  # (L, 4)
+    if not math.isfinite(total.sum()):
         raise ValueError("stride values contain NaN or infinite entries")
     k = N_STRIDE_BINS
-    b = np.minimum((q * k).astype(int), k - 1)
-    onehot = (b[:, None] == np.arange(k)).astype(float)  # (m, k)
-    counts = onehot.sum(axis=0)  # (k,)
-    mean = x.mean(axis=0)  # (L, 4)
-    std = x.std(axis=0)
-    sums = np.einsum("mk,mlc->lck", onehot, x)  # (L, 4, k)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        prof = np.where(counts > 0, sums / np.maximum(counts, 1), mean[:, :, None])
+    out = np.empty((n_legs, N_STRIDE_FEATURES))
+    mean = total * (1.0 / m)
+    b = np.minimum((q * k).astype(np.intp), k - 1)
+    first = np.flatnonzero(np.diff(b, prepend=-1))  # progress grows within a stride
+    prof = out[:, : 4 * k].reshape(n_legs, 4, k)
+    if len(first) == k and (b[first] == np.arange(k)).all():
+        counts = np.diff(np.append(first, m))
+        sums = np.add.reduceat(x, first, axis=0)  # (k, L, 4)
+        prof[...] = (sums / counts[:, None, None]).transpose(1, 2, 0)
+    else:  # a bin without a tick (a short or uneven stride): it takes the stride's mean
+        onehot = (b[:, None] == np.arange(k)).astype(float)
+        counts = onehot.sum(axis=0)
+        sums = np.einsum("mk,mlc->lck", onehot, x)
+        prof[...] = np.where(counts > 0, sums / np.maximum(counts, 1), mean[:, :, None])
+    i = 4 * k
+    out[:, i : i + 4] = mean
+    var = (x * x).sum(axis=0) * (1.0 / m) - mean * mean
+    out[:, i + 4 : i + 8] = np.sqrt(np.maximum(var, 0.0))
+    i += 8
     foot = x[:, :, 3]
     contact = foot > CONTACT_THRESHOLD  # (m, L)
     n_st = contact.sum(axis=0)  # (L,)
     has = n_st > 0
     i0 = np.where(has, contact.argmax(axis=0), m // 2)
     i1 = np.where(has, m - 1 - contact[::-1].argmax(axis=0), m // 2)
-    legs = np.arange(x.shape[1])
-    td = np.where(has[:, None], x[i0, legs, :3], mean[:, :3])
-    lo = np.where(has[:, None], x[i1, legs, :3], mean[:, :3])
-    q_td = np.where(has, q[i0], 0.5)
-    q_lo = np.where(has, q[i1], 0.5)
+    legs = np.arange(n_legs)
+    td = x[i0, legs, :3]
+    lo = x[i1, legs, :3]
+    if not has.all():  # a leg that never touched the ground: its stride's means
+        td[~has] = mean[~has, :3]
+        lo[~has] = mean[~has, :3]
+    out[:, i] = n_st * _TICK
+    out[:, i + 1] = n_st * (1.0 / m)
+    out[:, i + 2] = np.where(has, q[i0], 0.5)
+    out[:, i + 3 : i + 6] = td
+    out[:, i + 6] = np.where(has, q[i1], 0.5)
+    out[:, i + 7 : i + 10] = lo
+    i += 10
     fti = x[:, :, 2]
     n_sw = m - n_st
     st_fti = (fti * contact).sum(axis=0) / np.maximum(n_st, 1)
-    sw_fti = (fti * ~contact).sum(axis=0) / np.maximum(n_sw, 1)
-    deflection = np.where(has & (n_sw > 0), st_fti - sw_fti, 0.0)
-    mid = x[(i0 + i1) // 2, legs, 3]
-    depth_mid = np.where(has, mid, 0.0)
-    depth_mean = (foot * contact).sum(axis=0) / np.maximum(n_st, 1)
-    clearance = x[0, :, 1] - td[:, 1]
-    out = np.concatenate(
-        [
-            prof.reshape(len(legs), -1),
-            mean,
-            std,
-            np.stack([n_st * _TICK, n_st / m], axis=1),
-            q_td[:, None],
-            td,
-            q_lo[:, None],
-            lo,
-            deflection[:, None],
-            np.stack([depth_mid, depth_mean], axis=1),
-            clearance[:, None],
-        ],
-        axis=1,
-    )
+    sw_fti = (total[:, 2] - st_fti * n_st) / np.maximum(n_sw, 1)
+    out[:, i] = np.where(has & (n_sw > 0), st_fti - sw_fti, 0.0)
+    out[:, i + 1] = np.where(has, x[(i0 + i1) // 2, legs, 3], 0.0)
+    out[:, i + 2] = (foot * contact).sum(axis=0) / np.maximum(n_st, 1)
+    out[:, i + 3] = x[0, :, 1] - td[:, 1]
     return out[0] if single else out
 
 

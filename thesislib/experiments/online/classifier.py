@@ -81,6 +81,9 @@ class OnlineClassifier:
     n_bins : int
     terrain_names : tuple of str
         Class ``i`` of the network is ``terrain_names[i]``.
+    ensemble : tuple of FeedForwardNetwork
+        Further networks of the same shape (trained from other seeds); the outputs are the
+        average of every network's normalised outputs (default none: ``network`` alone).
     """
 
     network: FeedForwardNetwork
@@ -91,6 +94,7 @@ class OnlineClassifier:
     n_bins: int = N_PHASE_BINS
     terrain_names: tuple = TERRAIN_NAMES
     info: dict = field(default_factory=dict)
+    ensemble: tuple = ()
 
     def __post_init__(self):
         check_type(self.network, "network", FeedForwardNetwork)
@@ -118,6 +122,15 @@ class OnlineClassifier:
                 f"give {n_f} ({n_ch} channels of {self.channel_set!r} x (n_bins + 2))"
             )
         self.terrain_names = tuple(self.terrain_names)
+        self.ensemble = tuple(self.ensemble)
+        for i, other in enumerate(self.ensemble):
+            check_type(other, f"ensemble[{i}]", FeedForwardNetwork)
+            if (other.n_features_original != n_f or other.structure[-1] != net.structure[-1]
+                    or not np.array_equal(other.input_indices, net.input_indices)):  # fmt: skip
+                raise ValueError(
+                    f"ensemble[{i}] must take the network's inputs and give its outputs, got "
+                    f"{other.structure} for {net.structure}"
+                )
         if net.structure[-1] != len(self.terrain_names):
             raise ValueError(
                 f"network has {net.structure[-1]} outputs for {len(self.terrain_names)} "
@@ -136,8 +149,13 @@ class OnlineClassifier:
             raise ValueError(f"features must be numbers (n, {len(self.mean)})") from None
         if X.ndim != 2 or X.shape[1] != len(self.mean):
             raise ValueError(f"features must be (n, {len(self.mean)}), got {X.shape}")
-        out = self.network.forward(self._standardise(X))
-        return _normalised(out)
+        A = self._standardise(X)
+        out = _normalised(self.network.forward(A))
+        if not self.ensemble:
+            return out
+        for other in self.ensemble:
+            out += _normalised(other.forward(A))
+        return out / (1 + len(self.ensemble))
 
     def predict_features(self, X) -> np.ndarray:
         """Class index of feature rows."""
@@ -172,7 +190,7 @@ class OnlineClassifier:
 
     @property
     def n_synapses(self) -> int:
-        return int(self.network.n_synapses)
+        return int(self.network.n_synapses + sum(n.n_synapses for n in self.ensemble))
 
 
 def _normalised(out: np.ndarray) -> np.ndarray:
@@ -194,7 +212,8 @@ class OnlineStepper:
         self._idx = idx
         self._mean = clf.mean[idx]
         self._inv = 1.0 / clf.scale[idx]
-        self._layers = list(zip(net.weights, net.biases, strict=True))
+        self._nets = [list(zip(n.weights, n.biases, strict=True)) for n in (net, *clf.ensemble)]
+        self._layers = self._nets[0]
         self._f = TRANSFERS[net.transfer].inplace
         self._shape = (len(clf.mean),)
 
@@ -216,12 +235,25 @@ class OnlineStepper:
                     f"features must be one vector of {self._shape[0]} values, got shape "
                     f"{features.shape}"
                 )
-        a = (features[self._idx] - self._mean) * self._inv
-        for W, b in self._layers:
-            a = a @ W
-            a += b
-            self._f(a)
-        return a
+        a0 = (features[self._idx] - self._mean) * self._inv
+        if len(self._nets) == 1:
+            a = a0
+            for W, b in self._layers:
+                a = a @ W
+                a += b
+                self._f(a)
+            return a
+        out = 0.0
+        for layers in self._nets:  # an ensemble: the mean of the normalised outputs
+            a = a0
+            for W, b in layers:
+                a = a @ W
+                a += b
+                self._f(a)
+            a = np.clip(a, 0.0, None)
+            s = a.sum()
+            out = out + (a / s if s > 0 else a)
+        return out / len(self._nets)
 
 
 def fit_online(
@@ -232,12 +264,21 @@ def fit_online(
     hidden: tuple[int, ...] = (20,),
     observation: int = 0,
     learning_rate: float = 0.1,
+    *,
+    members: int = 1,
+    epochs: int | None = None,
 ) -> tuple[OnlineClassifier, dict]:
     """Train kitt_nn on the windows of ``runs``' training split of ``observation``.
+
+    ``members`` > 1 trains an ensemble (the first network as with one member, the others from
+    seeds ``observation + 1000 k``; :func:`~.legs.train_members`); ``epochs`` (default the
+    budget's) is the most epochs of early stopping on the validation windows.
 
     Returns the classifier and ``{"val_accuracy", "test_accuracy", "data": (Xtr, ytr, Xva, yva,
     Xte, yte)}`` (the data standardised as the network sees it).
     """
+    members = check_count(members, "members", hint="networks in the ensemble")
+    epochs = budget.epochs if epochs is None else check_count(epochs, "epochs")
     check_type(runs, "runs", RealisticRuns)
     window = check_count(window, "window", hint="ticks per window")
     observation = check_count(observation, "observation", minimum=0)
@@ -252,17 +293,18 @@ def fit_online(
     mean = Xtr.mean(axis=0)
     scale = Xtr.std(axis=0)
     scale[scale <= 1e-12] = 1.0
-    net = FeedForwardNetwork([Xtr.shape[1], *hidden, len(TERRAIN_NAMES)], seed=observation)
+    from .legs import train_members
+
     S = [(X - mean) / scale for X in (Xtr, Xva, Xte)]
-    net.fit(
-        S[0], ytr, epochs=budget.epochs, learning_rate=learning_rate, batch_size=10,
-        X_val=S[1], y_val=yva, patience=budget.patience, seed=observation + 1,
-    )  # fmt: skip
-    clf = OnlineClassifier(net, mean, scale, window, channel_set)
+    seeds = [observation + 1000 * k for k in range(members)]
+    nets = train_members(S[0], ytr, S[1], yva, hidden, seeds, epochs, budget.patience,
+                         learning_rate)  # fmt: skip
+    net = nets[0]
+    clf = OnlineClassifier(net, mean, scale, window, channel_set, ensemble=tuple(nets[1:]))
     info = {
-        "val_accuracy": float(net.accuracy(S[1], yva)),
-        "test_accuracy": float(net.accuracy(S[2], yte)),
-        "epochs": len(net.history),
+        "val_accuracy": float((clf.predict_proba_features(Xva).argmax(1) == yva).mean()),
+        "test_accuracy": float((clf.predict_proba_features(Xte).argmax(1) == yte).mean()),
+        "epochs": len(net.history) if members == 1 else [len(n.history) for n in nets],
         "data": (S[0], ytr, S[1], yva, S[2], yte),
     }
     clf.info = {k: v for k, v in info.items() if k != "data"}
