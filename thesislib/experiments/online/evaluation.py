@@ -57,6 +57,7 @@ __all__ = [
     "six_feet_since",
     "evaluate_beliefs",
     "single_terrain_walks",
+    "sensor_tick_time",
     "OUTDOOR",
 ]
 
@@ -401,3 +402,30 @@ def tick_time(clf: OnlineClassifier, run: CourseRun, repeat: int = 3) -> dict[st
                 filt.update(np.clip(out, 1e-12, None))
         best_whole = min(best_whole, (time.perf_counter() - t0) / len(ch))
     return {"network_us": best_net * 1e6, "tick_us": best_tick * 1e6, "whole_us": best_whole * 1e6}
+
+
+def sensor_tick_time(sensor, run: CourseRun, repeat: int = 3) -> dict[str, float]:
+    """The whole tick of a :class:`~.sensor.TerrainSensor` (microseconds, best of ``repeat``
+    passes over the walk: stride tracking, window features, the ensembles, the fusion and the
+    decision; ``whole_us``) and, in the same run, the previous pipeline's
+    (:func:`tick_time`'s ``whole_us`` of the sensor's first window network alone:
+    ``previous_us``)."""
+    from .sensor import TerrainSensor
+
+    check_type(sensor, "sensor", TerrainSensor)
+    check_type(run, "run", CourseRun)
+    repeat = check_count(repeat, "repeat", hint="passes over the walk")
+    rows, phases = list(run.values), [float(p) for p in run.phase]
+    best = np.inf
+    for _ in range(repeat):
+        st = sensor.stepper()
+        t0 = time.perf_counter()
+        for row, ph in zip(rows, phases, strict=True):
+            st.step(row, ph)
+        best = min(best, (time.perf_counter() - t0) / len(rows))
+    out = {"whole_us": best * 1e6}
+    if sensor.window is not None:
+        w = sensor.window
+        single = OnlineClassifier(w.network, w.mean, w.scale, w.window, w.channel_set, w.n_bins)
+        out["previous_us"] = tick_time(single, run, repeat)["whole_us"]
+    return out

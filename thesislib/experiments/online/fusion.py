@@ -119,6 +119,8 @@ class LegFusionFilter:
         self._base_k: int | None = None  # every step <= it is final; its belief is _base
         self._base = np.full(self.n_classes, 1.0 / self.n_classes)
         self._dirty: int | None = None  # first step whose filtered belief is out of date
+        self._top_e: int | None = None  # the latest step with evidence
+        self._top_a: int | None = None  # the latest step with a filtered belief
         self._last_k = None
         self._cached = None  # (t_step, belief)
 
@@ -172,8 +174,10 @@ class LegFusionFilter:
             self._base_k = k - 1
         if k <= self._base_k:  # about a step already final (a very slow walk): dropped
             return
-        self._E[k] = self._E.get(k, 0.0) + row
+        e = self._E.get(k)
+        self._E[k] = row if e is None else e + row
         self._dirty = k if self._dirty is None else min(self._dirty, k)
+        self._top_e = k if self._top_e is None else max(self._top_e, k)
         self._cached = None
 
     def _predict(self, a: np.ndarray) -> np.ndarray:
@@ -181,7 +185,7 @@ class LegFusionFilter:
 
     def _forward(self, upto: int) -> None:
         """Bring the filtered beliefs of steps up to ``upto`` up to date."""
-        top = max(self._alpha, default=self._base_k)
+        top = self._base_k if self._top_a is None else self._top_a
         k0 = top + 1 if self._dirty is None else min(self._dirty, top + 1)
         k0 = max(k0, self._base_k + 1)
         if k0 > upto:
@@ -195,6 +199,7 @@ class LegFusionFilter:
                 a *= 1.0 / a.sum()
             self._alpha[k] = a
             prev = a
+        self._top_a = max(top, upto)
         self._dirty = upto + 1 if upto < top else None
 
     def _freeze(self, tick: int) -> None:
@@ -204,22 +209,26 @@ class LegFusionFilter:
             return
         self._forward(final)
         self._base = self._alpha[final]
-        for k in [k for k in self._alpha if k <= final]:
-            del self._alpha[k]
-        for k in [k for k in self._E if k <= final]:
-            del self._E[k]
+        for k in range(self._base_k + 1, final + 1):
+            self._alpha.pop(k, None)
+            self._E.pop(k, None)
         self._base_k = final
+        if self._top_a is not None and self._top_a <= final:
+            self._top_a = None
+        if self._top_e is not None and self._top_e <= final:
+            self._top_e = None
 
     def belief(self, tick: int) -> np.ndarray | None:
         """The belief (n_classes,) about the terrain under the middle legs at ``tick`` (ticks
         never go back), None before the first stride."""
         if self._base_k is None:
             return None
-        kt = self._step(tick)
+        kt = tick // self.step_ticks
         if self._cached is not None and self._cached[0] == kt:
             return self._cached[1]
+        kt = int(kt)
         self._freeze(tick)
-        last = max(max(self._E, default=kt), kt)
+        last = kt if self._top_e is None else max(self._top_e, kt)
         self._forward(last)
         a = self._alpha[kt] if kt > self._base_k else self._base
         if self.geometry and last > kt:

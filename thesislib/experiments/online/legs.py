@@ -207,10 +207,12 @@ class LegClassifier:
 
 
 def _normalised(out: np.ndarray) -> np.ndarray:
-    p = np.clip(out, 0.0, None)
+    p = np.maximum(out, 0.0)
     s = p.sum(axis=1, keepdims=True)
-    s[s <= 0] = 1.0
-    return p / s
+    if not (s > 0).all():
+        s[s <= 0] = 1.0
+    p /= s
+    return p
 
 
 class LegStepper:

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...checks import check_count, check_number, check_type
-from ...features.online import window_features
+from ...features.online import fold_window
 from ...features.strides import StrideTracker, walk_strides
 from ...nn import TRANSFERS
 from ...sim.walk import CourseRun
@@ -33,10 +33,40 @@ from .data import FIRST_TICK, check_walk_values
 from .fusion import LegFusionFilter
 from .legs import LegClassifier, _normalised
 
-__all__ = ["TerrainSensor", "SensorStepper", "WINDOW_EVIDENCE"]
+__all__ = ["TerrainSensor", "SensorStepper", "WINDOW_EVIDENCE", "SWITCH_AT", "Decision"]
 
 #: Default exponent on the window classifier's outputs per window's worth of ticks.
 WINDOW_EVIDENCE = 1.0
+#: Default belief a terrain needs to become the decision (the first one, or a switch).
+SWITCH_AT = 0.5
+
+
+class Decision:
+    """The decision a robot acts on: the belief's most probable terrain once its belief reaches
+    ``switch_at``; it is held until another terrain is the most probable with at least that
+    belief (hysteresis). -1 before the first decision."""
+
+    def __init__(self, switch_at: float = SWITCH_AT):
+        self.switch_at = check_number(switch_at, "switch_at", 0.0, 1.0, hint="a belief, 0-1")
+        self.current = -1
+        self._seen = None  # the last belief looked at (the filter returns the same object
+        # until it changes)
+
+    def update(self, belief) -> int:
+        if belief is not None and belief is not self._seen:
+            self._seen = belief
+            j = int(belief.argmax())
+            if j != self.current and belief[j] >= self.switch_at:
+                self.current = j
+        return self.current
+
+    def run(self, beliefs) -> np.ndarray:
+        """Decisions (n_ticks,) of a walk's beliefs (n_ticks, n_classes), NaN rows: none."""
+        B = np.asarray(beliefs, dtype=float)
+        self.current, self._seen = -1, None
+        ok = np.isfinite(B).all(axis=1)
+        return np.array([self.update(b if k else None) for b, k in zip(B, ok, strict=True)],
+                        dtype=int)  # fmt: skip
 
 
 @dataclass
@@ -55,6 +85,8 @@ class TerrainSensor:
         Exponent on the window classifier's outputs per ``window`` ticks.
     first_tick : int
         Evidence from earlier ticks (strides or windows that start before it) is not used.
+    switch_at : float
+        The :class:`Decision`'s hysteresis.
     """
 
     legs: LegClassifier
@@ -62,6 +94,7 @@ class TerrainSensor:
     fusion: dict = field(default_factory=dict)
     window_evidence: float = WINDOW_EVIDENCE
     first_tick: int = FIRST_TICK
+    switch_at: float = SWITCH_AT
 
     def __post_init__(self):
         check_type(self.legs, "legs", LegClassifier)
@@ -76,6 +109,11 @@ class TerrainSensor:
         LegFusionFilter(len(self.legs.terrain_names), **self.fusion)  # bad keywords raise here
         self.window_evidence = check_number(self.window_evidence, "window_evidence", 0.0)
         self.first_tick = check_count(self.first_tick, "first_tick", minimum=0)
+        Decision(self.switch_at)  # a bad threshold raises here
+
+    def decisions(self, beliefs) -> np.ndarray:
+        """The :class:`Decision` per tick (n_ticks,) of :meth:`predict_walk`'s beliefs."""
+        return Decision(self.switch_at).run(beliefs)
 
     @property
     def n_classes(self) -> int:
@@ -93,7 +131,7 @@ class TerrainSensor:
         keep = bounds[:, 0] >= self.first_tick
         F, leg, bounds = F[keep], leg[keep], bounds[keep]
         stepper = SensorStepper(self)  # its networks, event by event (the same bytes as a robot)
-        W = self._window_outputs(values, np.asarray(phase, dtype=float), events)
+        W = self._window_outputs(values, np.asarray(phase, dtype=float), events, stepper)
         filt = self.new_filter()
         out = np.full((len(values), self.n_classes), np.nan)
         ends = bounds[:, 1]
@@ -115,7 +153,7 @@ class TerrainSensor:
                 out[t] = b
         return out
 
-    def _window_outputs(self, values, phase, events) -> list | None:
+    def _window_outputs(self, values, phase, events, stepper) -> list | None:
         if self.window is None:
             return None
         w = self.window.window
@@ -124,9 +162,8 @@ class TerrainSensor:
             if t - w + 1 < self.first_tick:
                 out.append(None)
                 continue
-            f = window_features(values[t - w + 1 : t + 1], phase[t - w + 1 : t + 1],
-                                self.window.n_bins)  # fmt: skip
-            out.append(self.window.predict_proba_features(f[None])[0])
+            f = fold_window(values[t - w + 1 : t + 1], phase[t - w + 1 : t + 1], self.window.n_bins)
+            out.append(stepper.window_outputs(f))
         return out
 
     def predict_run(self, run: CourseRun) -> np.ndarray:
@@ -154,6 +191,14 @@ class SensorStepper:
         self._f = [TRANSFERS[n.transfer].inplace for n in lc.networks]
         self._hot = np.eye(6)
         self._prev = None
+        win = sensor.window
+        if win is not None:
+            idx = win.network.input_indices
+            self._widx, self._wmean, self._wscale = idx, win.mean[idx], win.scale[idx]
+            self._wnets = [list(zip(n.weights, n.biases, strict=True))
+                           for n in (win.network, *win.ensemble)]  # fmt: skip
+            self._wf = TRANSFERS[win.network.transfer].inplace
+        self.decision = Decision(sensor.switch_at)
 
     def likelihoods(self, F: np.ndarray, legs: np.ndarray) -> np.ndarray:
         """The ensemble's likelihoods (k, n_classes) of stride features (k, F) of ``legs``."""
@@ -168,10 +213,25 @@ class SensorStepper:
             p = p + _normalised(a)
         return p / len(self._nets)
 
+    def window_outputs(self, features: np.ndarray) -> np.ndarray:
+        """The window ensemble's outputs (n_classes,) (normalised, averaged) of one window's
+        features (n_features,)."""
+        a0 = ((features[self._widx] - self._wmean) / self._wscale)[None]
+        p = 0.0
+        for layers in self._wnets:
+            a = a0
+            for W, b in layers:
+                a = a @ W
+                a += b
+                self._wf(a)
+            p = p + _normalised(a)
+        return (p / len(self._wnets))[0]
+
     def step(self, values, phase: float) -> np.ndarray | None:
         """One tick: Table 4.1's 24 sensors and the CPG phase (rad); the belief (n_classes,)
-        about the terrain under the middle legs, or None before the first evidence. A bad tick
-        raises ``ValueError`` and changes nothing."""
+        about the terrain under the middle legs, or None before the first evidence (the
+        decision is ``self.decision.current``). A bad tick raises ``ValueError`` and changes
+        nothing."""
         s = self.sensor
         t = self.tracker.tick
         events = self.tracker.update(values, phase)
@@ -189,9 +249,11 @@ class SensorStepper:
                 w = s.window.window
                 if t - w + 1 >= s.first_tick:
                     v, ph = self.tracker.recent(w)
-                    f = window_features(v, ph, s.window.n_bins)
+                    f = fold_window(v, ph, s.window.n_bins)
                     gap = t - self._prev if self._prev is not None else w
-                    self.filter.add_window(t, s.window.predict_proba_features(f[None])[0], w,
+                    self.filter.add_window(t, self.window_outputs(f), w,
                                            s.window_evidence * min(gap, w) / w)  # fmt: skip
             self._prev = t
-        return self.filter.belief(t)
+        b = self.filter.belief(t)
+        self.decision.update(b)
+        return b

@@ -20,7 +20,7 @@ from .classifier import OnlineClassifier, fit_online
 from .data import OnlineBudget, RealisticRuns, run_split
 from .fusion import FUSION_EVIDENCE, FUSION_STEP
 from .legs import LegClassifier, fit_legs, stride_data
-from .sensor import WINDOW_EVIDENCE, TerrainSensor
+from .sensor import SWITCH_AT, WINDOW_EVIDENCE, TerrainSensor
 
 __all__ = ["SensorConfig", "SENSOR", "fit_sensor", "with_fusion"]
 
@@ -58,6 +58,8 @@ class SensorConfig:
         Whether the fusion uses the legs' places.
     use_window : bool
         Whether the sensor uses the window classifier beside the strides.
+    switch_at : float
+        The decision's hysteresis (:class:`~.sensor.Decision`).
     """
 
     window: int = 40
@@ -75,6 +77,7 @@ class SensorConfig:
     step_ticks: int = FUSION_STEP
     geometry: bool = True
     use_window: bool = True
+    switch_at: float = SWITCH_AT
 
     def __post_init__(self):
         check_count(self.window, "SensorConfig.window", hint="ticks per window")
@@ -102,7 +105,7 @@ class SensorConfig:
         """What the trained networks depend on (not the fusion)."""
         d = asdict(self)
         for k in ("evidence", "window_evidence", "per_minute", "step_ticks", "geometry",
-                  "use_window"):  # fmt: skip
+                  "use_window", "switch_at"):  # fmt: skip
             d.pop(k)
         return d
 
@@ -177,7 +180,7 @@ def fit_sensor(
     else:
         win, legs, info = compute()
     sensor = TerrainSensor(legs, win if config.use_window else None, config.fusion,
-                           config.window_evidence)  # fmt: skip
+                           config.window_evidence, switch_at=config.switch_at)  # fmt: skip
     return sensor, info
 
 
@@ -198,7 +201,7 @@ def with_fusion(sensor: TerrainSensor, **changes) -> TerrainSensor:
     fusion = dict(sensor.fusion)
     kw = {}
     for k, v in changes.items():
-        if k in ("window_evidence", "window", "first_tick"):
+        if k in ("window_evidence", "window", "first_tick", "switch_at"):
             kw[k] = v
         else:
             fusion[k] = v
