@@ -14,46 +14,43 @@
 # ---
 
 # %% [markdown]
-# # 11 Online terrain classification while walking
+# # 11 Terrain sensing a robot can act on
 #
-# Section 4.2 names online classification, so that the robot can choose its gait, as the
-# ultimate goal; the thesis never did it. Under the thesis's protocol every run starts the CPG
-# from the same state, so every 40-step window sees the gait at the same phase. A robot that
-# walks onto a new terrain does not. This notebook:
+# Section 4.2 names online classification, so that the robot can choose its gait, as the goal;
+# the thesis never did it. Under the thesis's protocol every run starts the CPG from the same
+# state, so every 40-step window sees the gait at the same phase. A robot that walks onto a new
+# terrain does not. This notebook:
 #
-# 1. defines a realistic protocol (random CPG phase, control and sensor noise) and measures the
-#    thesis's classifier under it;
-# 2. makes classification work again with windows folded by the robot's own CPG phase, compares
-#    kitt_nn with scikit-learn's classifiers on identical splits, and studies the channels
-#    (extra sensors) and the window length;
-# 3. walks AMOS II across seeded courses of terrain patches and predicts the terrain at every
-#    10 Hz tick: accuracy, time to detect a new terrain, and the per-tick inference time of the
-#    full and the pruned network;
-# 4. turns the per-tick outputs into decisions a robot can act on (debouncing, majority, a
-#    recursive Bayes filter) and measures their false switches on long single-terrain walks;
-# 5. studies the evidence (window length in gait periods), why course accuracy sits below
-#    single-terrain accuracy, and conditions never seen in training;
-# 6. writes a rerun recording of one crossing.
+# 1. defines a **realistic protocol** (random CPG phase, control and sensor noise) and measures
+#    the same classifiers under it and under the thesis's protocol (the ceiling);
+# 2. walks AMOS II across seeded **courses of outdoor patch sizes** (4 strips of 2-6 m) and
+#    measures where the previous pipeline (one phase-folded window of all 24 sensors, an HMM
+#    filter) loses its ticks;
+# 3. builds **evidence per leg and per stride** (stance duration and duty, angles at touchdown
+#    and liftoff, FTi deflection under load, contact depth at mid-stance, swing clearance;
+#    Best et al. 2013 did this for a hexapod) and one kitt_nn network shared by the legs;
+# 4. makes **kitt_nn as good as the best classifier** on the window features, step by step;
+# 5. **fuses** the legs' likelihoods with the robot's geometry (the front legs reach a patch
+#    first) and the window classifier in one filter: per-tick accuracy, settled accuracy, time
+#    to detect, false switches and the whole tick's time, against the previous pipeline;
+# 6. writes a rerun recording of one crossing with the per-leg beliefs.
 
 # %%
 from dataclasses import asdict
 
 import matplotlib.pyplot as plt
-import numpy as np
 import pandas as pd
 
 from thesislib.config import get_scale
 from thesislib.experiments.online import classifier as online
-from thesislib.experiments.online import course_studies
+from thesislib.experiments.online import course_studies, sensor_studies
 from thesislib.experiments.online import evaluation as online_eval
 from thesislib.experiments.online import studies as online_studies
-from thesislib.experiments.online.data import (
-    CHANNEL_SETS,
-    EXTRA_NOISE_SCALE,
-    online_budget,
-    realistic_runs,
-)
+from thesislib.experiments.online.data import online_budget, realistic_runs
+from thesislib.experiments.online.filtering import decide, switches_per_minute
+from thesislib.experiments.online.training import SENSOR, fit_sensor, with_fusion
 from thesislib.sim import REALISTIC_OPTIONS
+from thesislib.sim.course import OUTDOOR_LENGTH, STRIP_LENGTH
 from thesislib.terrains import TERRAIN_NAMES
 from thesislib.viz.style import save_figure, save_table, setup_style
 
@@ -62,335 +59,278 @@ scale = get_scale()
 budget = online_budget(scale)
 print(budget)
 print(REALISTIC_OPTIONS)
+print(SENSOR)
 runs = realistic_runs(budget.runs_per_terrain, seed=0, progress=True)
 print(f"{len(runs)} realistic runs ({budget.runs_per_terrain} per terrain requested)")
-study_key = {"runs": runs.config, "budget": asdict(budget)}
+study_key = {"runs": runs.config, "budget": asdict(budget), "sensor": asdict(SENSOR)}
 
 # %% [markdown]
-# ## The realistic protocol, and the thesis's classifier under it
+# ## The protocols and their ceiling
 # `REALISTIC_OPTIONS`: the CPG starts at a random phase; control noise 0.02 (1.2-1.5 degrees per
 # command: a hobby servo's dead band plus gear backlash); sensor noise 0.01 of Table 4.1's range
-# (0.6-0.75 degrees on an angle, about a servo potentiometer's noise and resolution; 0.01 on a
-# foot contact). First measured: kitt_nn trained on ds_01 (the thesis protocol) and tested on
-# the thesis's 40-step vectors of realistic runs.
+# (0.6-0.75 degrees on an angle; 0.01 on a foot contact). The controller knows its CPG's phase,
+# `atan2(o2, o1)`, so a window's features are, per channel, its mean in 8 phase bins, its mean
+# and its std (`thesislib.features.online`). The same classifiers (kitt_nn [n, 64, 14],
+# standardised, early stopping; a random forest), the same number of runs per terrain and the
+# same 80/10/10 split by run under: the thesis's protocol (ds_01 of this simulator: fixed start
+# phase, no noise, the raw 40-step vector after 10 steps), the realistic protocol with 40- and
+# 80-tick windows, and the thesis's networks on the realistic runs' raw vectors.
 
 # %%
-transfer = online_studies.cached_study(
-    "thesis_transfer",
-    study_key,
-    lambda: pd.DataFrame([online_studies.thesis_transfer(runs, budget, scale)]),
-)
-transfer.round(3)
+ceiling = online_studies.cached_study(
+    "ceiling", study_key, lambda: sensor_studies.ceiling_table(runs, budget, scale)
+).set_index("protocol")
+save_table(ceiling, "online_protocols")
+ceiling.round(3)
 
 # %% [markdown]
-# ## Phase-folded windows
-# The controller knows the phase of its CPG, `atan2(o2, o1)`. Each window's features are, per
-# channel, its mean in each of 8 phase bins (a stride profile, averaged over the window's
-# strides), its mean and its standard deviation (`thesislib.features.online`). The same run
-# splits (80/10/10 by run, seeded per observation) for every classifier; windows of one run
-# never straddle two splits.
+# ## Courses of outdoor patch sizes, and where the previous pipeline loses its ticks
+# Seeded courses of 4 strips of 2-6 m (`strip_course(..., length=(2, 6))`, 30 m wide, 5 m of
+# ground behind the start: the open-loop gait turns 20-70 degrees per 5 s on gravel, rock and
+# sand, and must not walk off the side), each patch its own heightfield with its terrain's
+# contact parameters; never used in training. The truth is the terrain under at least 4 of the
+# 6 feet (a boundary is the tick the 4th foot stands on the new patch), detection needs 1 s of
+# the new terrain in a row, false switches are counted on 60 s walks on one fresh patch of each
+# terrain. The previous pipeline: kitt_nn [240, 20, 14] on the phase-folded 40-tick window of
+# the 24 sensors and the HMM filter (2 changes per minute).
 
 # %%
-compare = online_studies.compare_classifiers(
-    runs, budget, [{"kind": "raw"}, {"kind": "phase"}], progress=True, cache=study_key
-)
-summary = compare.groupby(["kind", "classifier"]).accuracy.agg(["mean", "std", "count"]).round(3)
-table = summary.reset_index().rename(columns={"kind": "features"})
-table.insert(0, "protocol", "realistic")
-thesis_rows = pd.DataFrame(
-    [
-        {
-            "protocol": "thesis (ds_01) -> thesis",
-            "features": "raw",
-            "classifier": "kitt",
-            "mean": transfer.thesis_test_accuracy[0],
-        },
-        {
-            "protocol": "thesis (ds_01) -> realistic",
-            "features": "raw",
-            "classifier": "kitt",
-            "mean": transfer.realistic_accuracy[0],
-        },
+course_runs = online_eval.simulate_courses(budget.courses, budget.course_patches,
+                                           **online_eval.OUTDOOR)  # fmt: skip
+walks = online_eval.single_terrain_walks(duration=budget.walk_seconds,
+                                         per_terrain=budget.walks_per_terrain)  # fmt: skip
+print(f"{len(course_runs)} courses of {OUTDOOR_LENGTH[0]:g}-{OUTDOOR_LENGTH[1]:g} m strips "
+      f"({budget.courses - len(course_runs)} left out: fell or left the ground), "
+      f"{len(walks)} walks of {budget.walk_seconds:g} s")  # fmt: skip
+previous, previous_info = online.fit_online(runs, budget)
+
+
+def previous_decisions(walk_runs):
+    out = [
+        decide(previous.predict_run(r), "filter", window_ticks=previous.window) for r in walk_runs
     ]
-)
-table = pd.concat([thesis_rows, table], ignore_index=True)
-table = table.set_index(["protocol", "features", "classifier"])
-save_table(table, "online_protocols")
-table
+    return [b for _, b in out], [p for p, _ in out]
+
+
+prev_beliefs, prev_pred = previous_decisions(course_runs)
+losses = online_studies.cached_study(
+    "losses", {**study_key, "courses": budget.courses},
+    lambda: sensor_studies.loss_table(prev_beliefs, prev_pred, course_runs),
+).set_index("where")  # fmt: skip
+save_table(losses, "online_losses")
+losses.round(3)
+
+# %% [markdown]
+# ## Evidence per leg and per stride
+# Each leg's stride runs from one mid-swing to the next (its phase is the CPG's, shifted by pi
+# for the tripod LF, RM, LH), so it holds one whole stance. Per stride and leg,
+# `thesislib.features.strides` computes 54 values from that leg's TC, CTr and FTi angles and
+# its foot contact: the profile over the stride (8 bins), mean and std, stance duration and duty
+# factor, the progress and angles at touchdown and at liftoff, the FTi deflection under load
+# (stance minus swing), the contact depth at mid-stance and over the stance, and the swing's
+# clearance. One kitt_nn ensemble is shared by the six legs (the leg is a one-hot input); its
+# output is that leg's likelihood of the terrain under its foot.
 
 # %%
-fig, ax = plt.subplots(figsize=(8, 4))
-piv = compare.pivot_table(index="classifier", columns="kind", values="accuracy", aggfunc="mean")
-err = compare.pivot_table(index="classifier", columns="kind", values="accuracy", aggfunc="std")
-piv.plot.bar(ax=ax, yerr=err, capsize=3, rot=0)
-ax.axhline(0.85, color="k", ls="--", lw=1, label="target 0.85")
-ax.axhline(1 / 14, color="grey", ls=":", lw=1, label="chance")
-ax.set_ylabel("test accuracy (40-step windows)")
-ax.set_title(f"Realistic protocol, 14 terrains: raw vs phase-folded windows ({scale.name})")
-ax.set_ylim(0, 1.05)
-ax.legend(title="features", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+sensor, sensor_info = fit_sensor(runs, budget, SENSOR)
+legs_table = online_studies.cached_study(
+    "legs", study_key, lambda: sensor_studies.leg_table(sensor.legs, runs)
+).set_index("evidence")  # fmt: skip
+save_table(legs_table, "online_legs")
+legs_table.round(3)
+
+# %%
+from thesislib.experiments.online.legs import stride_data  # noqa: E402
+from thesislib.features.strides import stride_feature_labels  # noqa: E402
+
+strides = stride_data(runs)
+labels = stride_feature_labels()
+shown = ["duty", "FTi deflection under load", "contact depth mid-stance", "swing clearance (CTr)"]
+fig, axes = plt.subplots(1, len(shown), figsize=(15, 4.2), sharey=True)
+for ax, name in zip(axes, shown, strict=True):
+    col = strides.X[:, labels.index(name)]
+    ax.boxplot([col[strides.y == k] for k in range(len(TERRAIN_NAMES))],
+               orientation="horizontal", showfliers=False)  # fmt: skip
+    ax.set_title(name, fontsize=10)
+    ax.set_xlabel("Table 4.1 units" if name != "duty" else "fraction of the stride")
+axes[0].set_yticks(range(1, len(TERRAIN_NAMES) + 1), TERRAIN_NAMES)
+fig.suptitle(f"Per-stride features by terrain ({len(strides)} strides of {len(runs)} runs)")
 fig.tight_layout()
-save_figure(fig, "online_classifiers.png")
+save_figure(fig, "online_stride_features.png")
 
 # %% [markdown]
-# ## Channels and window length
-# The extra channels a robot could have: the actuator torques (servo current sensing) and the
-# trunk's IMU, noised like the sensors at the same fraction of their range
-# (`EXTRA_NOISE_SCALE`). Then kitt_nn's accuracy against the window length.
+# ## kitt_nn as good as the best classifier
+# The window classifier's steps, one change at a time, on the same phase-folded 40-tick windows
+# and split (observation 0), beside a random forest on the same standardised features.
 
 # %%
-print("extra-channel noise scale (units per unit of range):", EXTRA_NOISE_SCALE)
-sensors = online_studies.compare_classifiers(
-    runs, budget, [{"channel_set": c} for c in CHANNEL_SETS], classifiers=("kitt",), cache=study_key
-)
-windows = online_studies.compare_classifiers(
-    runs, budget, [{"window": w} for w in budget.window_lengths], classifiers=("kitt",),
-    cache=study_key,
-)  # fmt: skip
-sens_table = sensors.groupby("channel_set").accuracy.agg(["mean", "std"]).round(3)
-win_table = windows.groupby("window").accuracy.agg(["mean", "std"]).round(3)
-save_table(sens_table, "online_channels")
-save_table(win_table, "online_window_length")
-fig, axes = plt.subplots(1, 2, figsize=(12, 4))
-sens_table["mean"].reindex(list(CHANNEL_SETS)).plot.barh(
-    ax=axes[0], xerr=sens_table["std"].reindex(list(CHANNEL_SETS)), capsize=3
-)
-axes[0].set_xlabel("kitt_nn test accuracy")
-axes[0].set_title("Channels (realistic protocol, 40-step windows)")
-axes[1].errorbar(win_table.index, win_table["mean"], yerr=win_table["std"], marker="o", capsize=3)
-axes[1].set_xlabel("window length (ticks at 10 Hz)")
-axes[1].set_ylabel("kitt_nn test accuracy")
-axes[1].set_title("Accuracy against window length")
-axes[1].axhline(0.85, color="k", ls="--", lw=1)
-save_figure(fig, "online_channels_window_length.png")
-pd.concat({"channels": sens_table, "window": win_table})
+steps = online_studies.cached_study(
+    "kitt_steps", study_key, lambda: sensor_studies.kitt_steps(runs, budget, sensor.window)
+).set_index("step")  # fmt: skip
+save_table(steps, "online_kitt_steps")
+steps.round(3)
 
 # %% [markdown]
-# ## The online classifier, full and pruned
-# kitt_nn [240, 20, 14] on phase-folded 40-step windows of the 24 sensors, trained on
-# observation 0's training runs, then pruned with section 3.4's algorithm (the terrain
-# protocol's levels and learning rate) to the dense validation accuracy minus 0.02, and
-# compacted (dead inputs and neurons dropped).
+# ## The fused sensor on the courses
+# `thesislib.experiments.online.sensor.TerrainSensor`: at every tripod event (twice per gait
+# period) the three strides just finished go through the leg ensemble and the window ending
+# there through the window ensemble; both feed one HMM over the terrain along the middle legs'
+# path (`fusion.LegFusionFilter`, 2 changes per minute, 0.5 s steps). A stride counts for the
+# place its leg stood: the front legs 0.15 m ahead of the middle ones, the hind legs 0.19 m
+# behind (amosIIconf.cpp), i.e. 3 s and 3.8 s at 0.05 m/s. The belief at a tick is the smoothed
+# one (forward over every step, backward from the front legs' latest strides), so a boundary is
+# decided when the middle legs reach it, on what the front legs felt before. The decision holds
+# until another terrain is believed at least 0.5. Evidence weights (0.5 per stride, 1 per
+# window) were chosen on courses with other seeds before these were walked. Rows: the previous
+# pipeline, the legs alone without and with their places, and the sensor (legs with their
+# places and the window ensemble); the whole tick of each, in microseconds on this machine.
 
 # %%
-clf, fit_info = online.fit_online(runs, budget)
-pruned, prune_result = online.prune_online(clf, fit_info["data"], key={"scale": scale.name})
-nets = pd.DataFrame(
-    [
-        {"network": "full", "synapses": clf.n_synapses, **clf.info},
-        {"network": "pruned", **pruned.info},
-    ]
-).set_index("network")
-save_table(nets, "online_networks")
-nets
-
-# %% [markdown]
-# ## Walking across terrain patches
-# Seeded courses of strips (each patch its own MuJoCo heightfield geom with its terrain's
-# contact parameters and amplitude; `thesislib.sim.course`), never used in training. The robot
-# starts in the first strip at a random pose and walks the realistic protocol. At every tick
-# the classifier predicts from the most recent window. The true terrain is the one under the
-# trunk; a new terrain counts as detected once it is predicted for 1 s in a row
-# (`DETECTION_HOLD`), and the time to detect runs from the boundary to the start of that run.
-# Walks that flip or leave the ground are dropped and counted. The per-tick accuracy counts
-# every tick, the 4 s after each boundary too (the window still holds the old terrain); the
-# settled accuracy only ticks at least 4 s past the last boundary.
-
-# %%
-course_runs = online_eval.simulate_courses(budget.courses, budget.course_patches)
-evals = online_eval.evaluate_courses({"full": clf, "pruned": pruned}, course_runs)
-timing = {
-    name: online_eval.tick_time(c, course_runs[0])
-    for name, c in (("full", clf), ("pruned", pruned))
+variants = {
+    "previous: 40-tick window, HMM filter": None,
+    "legs, no geometry": with_fusion(sensor, window=None, geometry=False),
+    "legs with their places": with_fusion(sensor, window=None),
+    "sensor: legs with their places + window": sensor,
 }
-rows = []
-for name, ev in evals.items():
-    d = ev.detections.detect_s
-    rows.append(
-        {
-            "network": name,
-            "courses": len(course_runs),
-            "dropped courses": budget.courses - len(course_runs),
-            "boundaries": len(d),
-            "per-tick accuracy": ev.accuracy,
-            "settled accuracy (>= 4 s after a boundary)": ev.settled_accuracy(4.0),
-            "median detect (s)": ev.median_detect,
-            "p90 detect (s)": ev.p90_detect,
-            "undetected": int(np.isinf(d).sum()),
-            "network per tick (us)": timing[name]["network_us"],
-            "tick with features (us)": timing[name]["tick_us"],
-        }
-    )
-detect_table = pd.DataFrame(rows).set_index("network")
+
+
+def sensor_decisions(s, walk_runs):
+    beliefs = [s.predict_run(r) for r in walk_runs]
+    return beliefs, [s.decisions(b) for b in beliefs]
+
+
+def detect_rows():
+    rows = []
+    for name, s in variants.items():
+        if s is None:
+            b, p = prev_beliefs, prev_pred
+            w = previous_decisions(walks)[1]
+            tick = online_eval.tick_time(previous, course_runs[0])["whole_us"]
+        else:
+            b, p = sensor_decisions(s, course_runs)
+            w = sensor_decisions(s, walks)[1]
+            tick = online_eval.sensor_tick_time(s, course_runs[0])["whole_us"]
+        rows.append({**sensor_studies.course_summary(name, b, p, course_runs, w),
+                     "whole tick (us)": tick})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+detect_table = online_studies.cached_study(
+    "detection", {**study_key, "courses": budget.courses}, detect_rows
+).set_index("decision")  # fmt: skip
 save_table(detect_table, "online_detection")
-detect_table
+detect_table.round(3)
+
+# %% [markdown]
+# How sensitive the sensor is to its fusion's choices (the same courses and walks): the
+# evidence weight per stride, the window's weight, the expected changes per minute, the
+# decision's hysteresis and the speed that turns the legs' places into time.
+
+# %%
+grid = {
+    "defaults": {},
+    "stride evidence 0.3": {"evidence": 0.3},
+    "stride evidence 1.0": {"evidence": 1.0},
+    "window evidence 0.5": {"window_evidence": 0.5},
+    "window evidence 2": {"window_evidence": 2.0},
+    "0.5 changes per minute": {"per_minute": 0.5},
+    "8 changes per minute": {"per_minute": 8.0},
+    "decision at belief 0.8": {"switch_at": 0.8},
+    "speed 0.08 m/s": {"speed": 0.08},
+}
+
+
+def fusion_rows():
+    rows = []
+    for name, kw in grid.items():
+        s = with_fusion(sensor, **kw)
+        b, p = sensor_decisions(s, course_runs)
+        rows.append(sensor_studies.course_summary(name, b, p, course_runs,
+                                                  sensor_decisions(s, walks)[1]))  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+fusion = online_studies.cached_study(
+    "fusion", {**study_key, "courses": budget.courses, "grid": grid}, fusion_rows
+).set_index("decision")  # fmt: skip
+save_table(fusion, "online_fusion")
+fusion.round(3)
+
+# %% [markdown]
+# False switches of the sensor per terrain (the 60 s walks on fresh heightfields), and the
+# stress case: the same sensor and the previous pipeline on strips of 0.6-0.9 m (barely longer
+# than the footprint plus one window; no target).
+
+
+# %%
+def switch_rows():
+    rows = []
+    for w in walks:
+        pred = sensor.decisions(sensor.predict_run(w))
+        t = int(w.truth[0])
+        ok = pred >= 0
+        rows.append({"terrain": TERRAIN_NAMES[t], "accuracy": float((pred[ok] == t).mean()),
+                     "switches per min": switches_per_minute(pred)})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+switches = online_studies.cached_study("sensor_switches", {**study_key, "walks": len(walks)},
+                                       switch_rows).set_index("terrain")  # fmt: skip
+save_table(switches, "online_false_switches")
+stress_runs = online_eval.simulate_courses(budget.courses, budget.course_patches,
+                                           seed=course_studies.STRIP_SEED, length=STRIP_LENGTH,
+                                           width=10.0)  # fmt: skip
+
+
+def stress_rows():
+    rows = []
+    b, p = previous_decisions(stress_runs)
+    rows.append(sensor_studies.course_summary("previous: 40-tick window, HMM filter", b, p,
+                                              stress_runs, []))  # fmt: skip
+    b, p = sensor_decisions(sensor, stress_runs)
+    rows.append(sensor_studies.course_summary("sensor", b, p, stress_runs, []))
+    return pd.DataFrame(rows).drop(columns=["false switches per min"])
+
+
+stress = online_studies.cached_study("stress", {**study_key, "courses": budget.courses},
+                                     stress_rows).set_index("decision")  # fmt: skip
+save_table(stress, "online_stress")
+display(switches.round(3).T)
+stress.round(3)
 
 # %%
 show = min(3, len(course_runs))
-fig, axes = plt.subplots(show, 1, figsize=(12, 2.6 * show), squeeze=False, sharex=True)
-ticks = evals["full"].ticks
+fig, axes = plt.subplots(show, 1, figsize=(12, 2.8 * show), squeeze=False, sharex=False)
+shown_beliefs, shown_pred = sensor_decisions(sensor, course_runs[:show])
+ev_sensor = online_eval.evaluate_beliefs(shown_beliefs, course_runs[:show], "feet", shown_pred)
 for c in range(show):
     ax = axes[c, 0]
-    t = ticks[ticks.course == c]
-    ax.step(t.time, t.truth, where="post", color="k", lw=2, label="true terrain")
-    sc = ax.scatter(t.time, t.pred, c=t.confidence, cmap="viridis", s=8, vmin=0, vmax=1)
-    for b in course_runs[c].boundaries:
-        ax.axvline(course_runs[c].time[b], color="r", lw=0.8, ls="--")
+    t = ev_sensor.ticks[ev_sensor.ticks.course == c]
+    ax.step(t.time, t.truth, where="post", color="k", lw=2, label="true terrain (4 of 6 feet)")
+    sc = ax.scatter(t.time, t.pred, c=t.confidence, cmap="viridis", s=6, vmin=0, vmax=1)
     used = sorted(set(t.truth) | set(t.pred))
     ax.set_yticks(used, [TERRAIN_NAMES[i] for i in used])
     ax.set_ylabel("terrain")
+    ax.set_xlabel("time (s)")
     ax.set_title(f"course {c}: {' -> '.join(course_runs[c].layout.terrains)}", fontsize=10)
 axes[0, 0].legend(loc="upper left")
-axes[-1, 0].set_xlabel("time (s)")
-fig.colorbar(sc, ax=axes[:, 0], label="confidence (winning output share)")
+fig.colorbar(sc, ax=axes[:, 0], label="belief of the decided terrain")
 save_figure(fig, "online_crossing_timeline.png")
-
-# %%
-fig, ax = plt.subplots(figsize=(7, 4))
-for name, ev in evals.items():
-    d = ev.detections.detect_s
-    ax.hist(np.where(np.isinf(d), -1, d), bins=np.arange(-1.5, 20, 0.5), alpha=0.6, label=name)
-ax.axvline(4.0, color="k", ls="--", lw=1, label="target 4 s")
-ax.set_xlabel("time to detect after the boundary (s); -1 = never")
-ax.set_ylabel("boundaries")
-ax.set_title("Time to detect a new terrain")
-ax.legend()
-save_figure(fig, "online_detection_times.png")
-
-# %% [markdown]
-# ## Decisions a robot can act on
-# A robot acts on the sequence of predictions, not on one window. Four rules turn the per-tick
-# outputs into a decision (`thesislib.experiments.online.filtering`): the raw winner; switching
-# only after 3 equal winners in a row (DogSurf's debouncing); the most frequent winner of the
-# last second; and a recursive Bayes (HMM forward) filter whose terrain-persistence prior comes
-# from one physical parameter, the expected terrain changes per minute (default 2: a change
-# every 1.5 m at the robot's 3 m a minute, a densely varied ground; not taken from the courses,
-# whose strips change 3-5 times a minute), and which counts each tick's data once across the
-# overlapping windows (evidence weight 1 / window ticks). Boundaries are where at least 4 of
-# the 6 feet stand on the new patch; latencies in seconds and in gait periods (one period is
-# about 2.65 s). False switches: 60 s walks on one fresh patch of every terrain.
-
-# %%
-walks = online_eval.single_terrain_walks(duration=budget.walk_seconds,
-                                         per_terrain=budget.walks_per_terrain)  # fmt: skip
-print(f"{len(walks)} single-terrain walks of {budget.walk_seconds:g} s")
-decision_key = {**study_key, "courses": budget.courses, "walks": budget.walks_per_terrain,
-                "walk_s": budget.walk_seconds}  # fmt: skip
-decisions = online_studies.cached_study(
-    "decisions", decision_key,
-    lambda: course_studies.decision_table(clf, course_runs, walks).reset_index(names="rule"),
-).set_index("rule")  # fmt: skip
-save_table(decisions, "online_decisions")
-decisions
-
-# %%
-hazard = online_studies.cached_study(
-    "filter_hazard", decision_key,
-    lambda: course_studies.hazard_sensitivity(clf, course_runs, walks).reset_index(),
-).set_index("changes per minute")  # fmt: skip
-save_table(hazard, "online_filter_hazard")
-fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
-axes[0].plot(hazard.index, hazard["per-tick accuracy"], "o-", label="per-tick accuracy")
-axes[0].plot(hazard.index, hazard["settled accuracy (>= 4 s)"], "s-", label="settled (>= 4 s)")
-axes[0].set(xscale="log", xlabel="expected terrain changes per minute (the filter's prior)",
-            ylabel="accuracy", title="Accuracy on the courses")  # fmt: skip
-axes[0].legend()
-axes[1].plot(hazard.index, hazard["median detect (s)"], "o-", label="median time to detect")
-axes[1].plot(hazard.index, hazard["false switches per min"], "s-", label="false switches / min")
-axes[1].set(xscale="log", xlabel="expected terrain changes per minute (the filter's prior)",
-            ylabel="seconds, or switches per minute", title="Speed against false alarms")  # fmt: skip
-axes[1].legend()
-fig.suptitle("The filter's one parameter")
-fig.tight_layout()
-save_figure(fig, "online_filter_hazard.png")
-
-# %%
-switches = online_studies.cached_study(
-    "false_switches", decision_key, lambda: course_studies.switch_table(clf, walks)
-)
-save_table(switches.set_index("terrain"), "online_false_switches")
-switches.set_index("terrain").round(3)
-
-# %% [markdown]
-# ## Finer evidence: the window against the gait period
-# Shorter windows react sooner but see less of the stride; the filter fuses them over time.
-# Each window length trains its own classifier (same runs, same splits).
-
-# %%
-windows = online_studies.cached_study(
-    "window_study", {**decision_key, "windows": list(budget.study_windows)},
-    lambda: course_studies.window_study(runs, budget, course_runs,
-                                        budget.study_windows).reset_index(),
-).set_index("window (ticks)")  # fmt: skip
-save_table(windows, "online_window_study")
-fig, ax = plt.subplots(figsize=(7, 4))
-x = windows["window (gait periods)"]
-ax.plot(x, windows["window accuracy"], "o-", label="window accuracy (single-terrain runs)")
-ax.plot(x, windows["per-tick accuracy (raw)"], "s--", label="per-tick on courses, raw")
-ax.plot(x, windows["per-tick accuracy (filtered)"], "s-", label="per-tick on courses, filtered")
-ax.set(xlabel="window length (gait periods of 2.65 s)", ylabel="accuracy",
-       title="Window length against accuracy")  # fmt: skip
-ax.legend()
-save_figure(fig, "online_window_study.png")
-windows.round(3)
-
-# %% [markdown]
-# ## The course gap
-# Why is the accuracy on courses lower than on single-terrain runs, even once a window lies
-# wholly on one patch? The same classifier on windows of the training protocol's test runs
-# (on the training heightfields), on long walks on fresh heightfields, and on the courses'
-# ticks at least 4 s after a boundary, by the trunk's and by the feet's boundaries.
-
-# %%
-from thesislib.experiments.online.data import run_split  # noqa: E402
-
-gap = online_studies.cached_study(
-    "course_gap", decision_key,
-    lambda: course_studies.course_gap(clf, runs, run_split(runs, 0)[2], course_runs,
-                                      walks).reset_index(names="setting"),
-).set_index("setting")  # fmt: skip
-save_table(gap, "online_course_gap")
-gap.round(3)
-
-# %% [markdown]
-# The default strips (0.6-0.9 m) are barely longer than the robot's footprint plus one window,
-# so much of a course is walked with feet or window on two patches, near a terraced edge. The
-# same classifier on courses of 3 strips of growing length (the same seeds, raw winners,
-# boundaries by the feet):
-
-# %%
-strips = online_studies.cached_study(
-    "strip_lengths", {**study_key, "courses": budget.courses},
-    lambda: course_studies.strip_length_study(clf, budget.courses),
-).set_index("strip length (m)")  # fmt: skip
-save_table(strips, "online_strip_lengths")
-strips.round(3)
-
-# %% [markdown]
-# ## Conditions never seen in training
-# Fresh runs at twice the training's sensor noise, at terrain noise 0.05 (training had none),
-# and the long walks on heightfields that no training run stood on.
-
-# %%
-unseen = online_studies.cached_study(
-    "unseen_conditions", decision_key,
-    lambda: course_studies.unseen_conditions(clf, budget, walks,
-                                             budget.unseen_runs).reset_index(names="condition"),
-).set_index("condition")  # fmt: skip
-save_table(unseen, "online_unseen_conditions")
-unseen.round(3)
 
 # %% [markdown]
 # ## A crossing in rerun
-# One course: the robot, the patches in their terrain colours, the prediction with its
-# confidence beside the true terrain on the same timeline. Open it with
-# `rerun recordings/online_crossing.rrd`.
+# One course: the robot, the patches in their terrain colours, the sensor's decision with its
+# belief beside the true terrain, and every leg's belief (its strides' likelihood of the
+# terrain it decides) on the same timeline. Open it with `rerun recordings/online_crossing.rrd`.
 
 # %%
 from thesislib.sim import simulate_course  # noqa: E402
 from thesislib.viz.recording import RECORDINGS_DIR, record_crossing  # noqa: E402
 
-layout = online_eval.course_layouts(1, budget.course_patches)[0]
+layout = online_eval.course_layouts(1, 2, **online_eval.OUTDOOR)[0]  # one boundary
 crossing = simulate_course(layout, online_eval.COURSE_SEED, REALISTIC_OPTIONS)
-path = record_crossing(crossing, pruned, RECORDINGS_DIR / "online_crossing.rrd")
+beliefs = sensor.predict_run(crossing)
+path = record_crossing(crossing, None, RECORDINGS_DIR / "online_crossing.rrd", probs=beliefs,
+                       probs_label="belief", title="walk across patches: the terrain sensor",
+                       leg_beliefs=sensor.leg_beliefs(crossing))  # fmt: skip
 print(f"{path}: {path.stat().st_size / 1e6:.1f} MB")

@@ -166,6 +166,21 @@ class TerrainSensor:
             out.append(stepper.window_outputs(f))
         return out
 
+    def leg_beliefs(self, run: CourseRun) -> np.ndarray:
+        """Each leg's likelihoods of its latest stride at every tick (n_ticks, 6, n_classes), NaN
+        before the leg's first stride (strides from :attr:`first_tick` on)."""
+        check_type(run, "run", CourseRun, "a CourseRun (thesislib.sim.simulate_course)")
+        F, leg, bounds = walk_strides(run.values, run.phase)
+        keep = bounds[:, 0] >= self.first_tick
+        F, leg, bounds = F[keep], leg[keep], bounds[keep]
+        stepper = SensorStepper(self)
+        out = np.full((len(run.truth), 6, self.n_classes), np.nan)
+        for t in np.unique(bounds[:, 1]):
+            m = bounds[:, 1] == t
+            for lg, p in zip(leg[m], stepper.likelihoods(F[m], leg[m]), strict=True):
+                out[t:, lg] = p
+        return out
+
     def predict_run(self, run: CourseRun) -> np.ndarray:
         """:meth:`predict_walk` of a course run."""
         check_type(run, "run", CourseRun, "a CourseRun (thesislib.sim.simulate_course)")

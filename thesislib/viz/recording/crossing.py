@@ -37,7 +37,7 @@ from .rrd import (
     view_height_px,
 )
 
-__all__ = ["record_crossing", "TRUE_RGBA8", "PREDICTED_RGB8"]
+__all__ = ["record_crossing", "leg_belief_view", "send_leg_beliefs", "TRUE_RGBA8", "PREDICTED_RGB8"]
 
 TRUE_RGBA8 = np.array([40, 40, 40, 150], dtype=np.uint8)
 """The true terrain's colour: a thick, half-transparent dark grey band."""
@@ -95,6 +95,7 @@ def record_crossing(
     probs_label: str = "predicted",
     power: dict | None = None,
     title: str | None = None,
+    leg_beliefs=None,
 ):
     """Record a :class:`~thesislib.sim.walk.CourseRun` and a classifier's predictions.
 
@@ -116,6 +117,10 @@ def record_crossing(
     power : dict of str -> ndarray (n_ticks,), optional
         Power drawn per tick (W) by name (e.g. the servos' copper loss, mechanical power, idle
         power and their total), logged as ``power/<name>`` in one plot.
+    leg_beliefs : ndarray, shape (n_ticks, 6, n_classes), optional
+        Each leg's belief (e.g. its latest stride's likelihoods,
+        :meth:`~thesislib.experiments.online.sensor.TerrainSensor.leg_beliefs`), NaN where it
+        has none: logged as one series per leg (:func:`send_leg_beliefs`) in a plot of its own.
     title : str, optional
         The 3D view's title; default ``"walk across patches: online classifier"``, or with
         ``probs_label`` other than ``"predicted"`` ``"gait switching mission: <label> and gait"``.
@@ -201,7 +206,8 @@ def record_crossing(
         pred_v[pred < 0] = np.nan
         t_ticks = np.rint(run.time * 1e9).astype(np.int64)
         axis_x = time_axis(int(t_ticks[-1]))  # every stacked plot: t = 0 to the walk's end
-        shares = [3, 2, *([2] * (int(switched) + int(bool(power))))]
+        legs_given = leg_beliefs is not None
+        shares = [3, 2, *([2] * (int(switched) + int(bool(power)) + int(legs_given)))]
         height = [view_height_px((k, sum(shares))) for k in shares]
         terrain_view = series_view(
             "terrain",
@@ -263,6 +269,9 @@ def record_crossing(
                     overrides=palette_overrides([f"/power/{k}" for k in power], list(power)),
                 )
             )
+        if legs_given:
+            leg_view, leg_series = leg_belief_view(leg_beliefs, len(run.truth), height[-1], axis_x)
+            plots.append(leg_view)
         rec.send_blueprint(
             blueprint(
                 rrb.Horizontal(
@@ -296,6 +305,8 @@ def record_crossing(
             send_series(rec, "gait/index", sim_time, t_ticks, gi.astype(float))
         for k, v in power.items():
             send_series(rec, f"power/{k}", sim_time, t_ticks, v)
+        if legs_given:
+            send_leg_beliefs(rec, t_ticks, leg_series)
         now = _now_lines(run, pred, conf, gi, probs_label)
         rec.send_columns(
             "terrain/now",
@@ -338,3 +349,36 @@ def record_crossing(
                 rec.set_time("sim_time", duration=np.timedelta64(int(t_ticks[k]), "ns"))
                 rec.log("terrain/log", rr.TextLog(text, level=level))
     return path
+
+
+def leg_belief_view(leg_beliefs, n_ticks: int, height_px: int, axis_x):
+    """The plot of the per-leg beliefs (one series per leg: the terrain index its belief names,
+    ``legs/<leg>``) and those series, (n_ticks,) each with NaN where a leg has no belief."""
+    from ...robot.sensors import LEGS
+
+    B = np.asarray(leg_beliefs, dtype=float)
+    if B.ndim != 3 or B.shape[:2] != (n_ticks, len(LEGS)):
+        raise ValueError(f"leg_beliefs must be ({n_ticks}, {len(LEGS)}, n_classes), got {B.shape}")
+    ok = np.isfinite(B).all(axis=2)
+    idx = np.where(ok, np.nan_to_num(B).argmax(axis=2), -1).astype(float)
+    idx[~ok] = np.nan
+    series = {leg: idx[:, k] for k, leg in enumerate(LEGS)}
+    names = [f"/legs/{leg}" for leg in LEGS]
+    view = series_view(
+        "legs",
+        "per leg: the terrain its last stride names",
+        "index, names in the course panel",
+        values=[np.nan_to_num(v, nan=0.0) for v in series.values()],
+        contents=[f"+ {n}" for n in names],
+        height_px=height_px,
+        axis_x=axis_x,
+        overrides=palette_overrides(names, [f"leg {leg}" for leg in LEGS], kind="points", offset=3),
+    )
+    return view, series
+
+
+def send_leg_beliefs(rec, t_ticks: np.ndarray, series: dict) -> None:
+    """Log :func:`leg_belief_view`'s series on ``sim_time`` (ticks without a belief left out)."""
+    for leg, v in series.items():
+        has = np.isfinite(v)
+        send_series(rec, f"legs/{leg}", sim_time, t_ticks[has], v[has])
