@@ -40,6 +40,7 @@ from dataclasses import asdict
 
 import matplotlib.pyplot as plt
 import pandas as pd
+from IPython.display import display
 
 from thesislib.config import get_scale
 from thesislib.experiments.online import classifier as online

@@ -111,7 +111,7 @@ def _legged_runs(per_class=10, n_classes=14, seed=0):
     rng = np.random.default_rng(seed)
     vals, phases, ys = [], [], []
     for c in range(n_classes):
-        for k in range(per_class):
+        for _ in range(per_class):
             v, ph = legged_walk(100, seed=int(rng.integers(1 << 30)),
                                 deflection=0.03 + 0.02 * c, depth=0.3 + 0.05 * c)  # fmt: skip
             vals.append(v)
