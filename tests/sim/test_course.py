@@ -165,3 +165,27 @@ def test_a_controller_must_return_an_integer_index():
     layout = _two_strips(duration=2.0)
     with pytest.raises(TypeError, match=r"chose gait 1.0 at tick 0: .*integer index"):
         simulate_course(layout, 1, REALISTIC_OPTIONS, controller=_Float(("tripod", "wave")))
+
+
+def test_outdoor_strips_and_bad_patch_lengths():
+    from thesislib.sim.course import OUTDOOR_BEHIND, OUTDOOR_LENGTH, OUTDOOR_WIDTH, STRIP_LENGTH
+
+    a = strip_course(5, 4, length=OUTDOOR_LENGTH, width=OUTDOOR_WIDTH, behind=OUTDOOR_BEHIND)
+    lengths = [p.x1 - p.x0 for p in a.patches]
+    assert a.patches[0].x0 == -OUTDOOR_BEHIND
+    assert all(OUTDOOR_LENGTH[0] <= x <= OUTDOOR_LENGTH[1] for x in lengths[1:-1])
+    assert OUTDOOR_LENGTH[0] <= lengths[0] - OUTDOOR_BEHIND <= OUTDOOR_LENGTH[1]
+    assert a.duration > 100.0  # metres at 0.05 m/s: minutes of walking
+    # the default strips are unchanged (the gait missions walk them)
+    d = strip_course(5)
+    assert d.patches[0].x0 == 0.0 and not np.signbit(d.patches[0].x0)
+    assert all(STRIP_LENGTH[0] <= p.x1 - p.x0 <= STRIP_LENGTH[1] for p in d.patches[:-1])
+    for bad, what in (((np.nan, 3.0), "length"), ((0.0, 3.0), "min <= 0"),
+                      ((-1.0, 2.0), "min <= 0"), ((4.0, 2.0), "max < min"),
+                      ((2.0, np.inf), "length")):  # fmt: skip
+        with pytest.raises(ValueError, match=what):
+            strip_course(1, length=bad)
+    with pytest.raises(ValueError, match="behind"):
+        strip_course(1, behind=-1.0)
+    with pytest.raises(ValueError, match="leaves the robot off the ground"):
+        CourseLayout((Patch("ice", 0.0, 2.0, -1.0, 1.0),), (0.5, 0.0), 0.0, 60.0)
