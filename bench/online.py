@@ -96,20 +96,23 @@ def main(argv: list[str] | None = None) -> int:
     rate = float(np.mean([switches_per_minute(sensor.decisions(sensor.predict_run(w)))
                           for w in walks]))  # fmt: skip
     tick = online_eval.sensor_tick_time(sensor, courses[0], repeat=5)
+    d = ev.counted().detect_s
+    undetected = int(np.isinf(d).sum())
+    brief = ev.detections[ev.detections.visit_s < online_eval.MIN_VISIT]
+    detect, p90 = ev.detect_quantile(0.5), ev.detect_quantile(0.9)
+    settled = ev.settled_on_patch()
     print(
         f"fresh data (bench seed {seed}): {len(fresh)} runs, {len(y)} windows, {len(courses)} "
         f"courses of {PATCHES} strips of {lo:g}-{hi:g} m ({COURSES - len(courses)} left out), "
-        f"{len(ev.detections)} boundaries, {len(walks)} walks of 60 s, "
-        f"{time.perf_counter() - t1:.0f} s"
+        f"{len(d)} boundaries (and {len(brief)} brief visits shorter than "
+        f"{online_eval.MIN_VISIT:g} s, {int(np.isfinite(brief.detect_s).sum())} of them "
+        f"detected), {len(walks)} walks of 60 s, {time.perf_counter() - t1:.0f} s"
     )
-    d = ev.detections.detect_s
-    undetected = int(np.isinf(d).sum())
-    settled = ev.settled_on_patch()
     print(
         f"  window accuracy {acc:.3f} (random forest on the same features {forest:.3f}); "
         f"per-tick accuracy {ev.accuracy:.3f}, settled {settled:.3f} (raw >= 4 s after a "
-        f"boundary {ev.settled_accuracy(4.0):.3f}), detect median {ev.median_detect:.1f} s, p90 "
-        f"{ev.p90_detect:.1f} s, undetected {undetected}, false switches {rate:.2f} per min"
+        f"boundary {ev.settled_accuracy(4.0):.3f}), detect median {detect:.1f} s, p90 "
+        f"{p90:.1f} s, undetected {undetected}, false switches {rate:.2f} per min"
     )
     print(
         f"  per tick: the sensor {tick['whole_us']:.1f} us (strides, window features, "
@@ -124,8 +127,8 @@ def main(argv: list[str] | None = None) -> int:
             ("window vs forest", acc >= forest - TARGETS["forest_margin"]),
             ("per-tick accuracy", ev.accuracy >= TARGETS["per_tick"]),
             ("settled accuracy", settled >= TARGETS["settled"]),
-            ("median detect", ev.median_detect <= TARGETS["detect_s"]),
-            ("p90 detect", ev.p90_detect <= TARGETS["p90_s"]),
+            ("median detect", detect <= TARGETS["detect_s"]),
+            ("p90 detect", p90 <= TARGETS["p90_s"]),
             ("undetected", undetected == 0),
             ("false switches", rate <= TARGETS["switches"]),
             ("whole tick", tick["whole_us"] <= TARGETS["tick_us"]),
@@ -136,9 +139,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"missed target(s): {', '.join(missed)} (targets {TARGETS})")
     print(
         f"online: window accuracy {acc:.3f}, per-tick accuracy {ev.accuracy:.3f}, settled "
-        f"{settled:.3f}, median time to detect {ev.median_detect:.1f} s, p90 {ev.p90_detect:.1f} "
-        f"s, false switches {rate:.2f} per min, whole tick {tick['whole_us']:.0f} us, patches "
-        f"{lo:g}-{hi:g} m"
+        f"{settled:.3f}, median time to detect {detect:.1f} s, p90 {p90:.1f} s, false switches "
+        f"{rate:.2f} per min, whole tick {tick['whole_us']:.0f} us, patches {lo:g}-{hi:g} m"
     )
     return 1 if missed else 0
 

@@ -45,6 +45,7 @@ from .filtering import decide
 __all__ = [
     "DETECTION_HOLD",
     "COURSE_SEED",
+    "MIN_VISIT",
     "detection_times",
     "CourseEvaluation",
     "course_layouts",
@@ -71,6 +72,11 @@ FEET_ON_PATCH = 4
 DETECTION_HOLD = 10
 #: Base seed of the evaluation courses (never used for training runs).
 COURSE_SEED = 50_000
+#: A boundary counts for the time to detect when the robot then stays on the new patch at least
+#: this long (s): the p90 target (4 s) plus the 1 s hold. The open-loop robot wanders on outdoor
+#: courses; a shorter visit (4 of 6 feet on a patch, then back) is a *brief visit*, counted apart
+#: (no decision could both meet the target and hold for a second on it).
+MIN_VISIT = 5.0
 
 
 def detection_times(
@@ -95,7 +101,8 @@ def detection_times(
     DataFrame
         One row per boundary: ``tick`` (first tick on the new terrain), ``from``, ``to``,
         ``detect_s`` (seconds from the boundary to the first tick of the run of correct
-        predictions; inf if never detected before the next boundary or the end).
+        predictions; inf if never detected before the next boundary or the end), ``visit_s``
+        (seconds on the new terrain until the next boundary or the walk's end).
     """
     tick = check_number(tick, "tick", above=0.0, hint="seconds per tick")
     hold = check_count(hold, "hold", hint="ticks the prediction must name the new terrain")
@@ -122,10 +129,12 @@ def detection_times(
             if ok[i : i + need].all():
                 found = i * tick
                 break
-        rows.append({"tick": int(b), "from": int(truth[b - 1]), "to": int(new), "detect_s": found})
-    out = pd.DataFrame(rows, columns=["tick", "from", "to", "detect_s"])
+        rows.append({"tick": int(b), "from": int(truth[b - 1]), "to": int(new), "detect_s": found,
+                     "visit_s": (end - b) * tick})  # fmt: skip
+    out = pd.DataFrame(rows, columns=["tick", "from", "to", "detect_s", "visit_s"])
     # typed also when empty (a walk without a boundary), so concatenations stay numeric
-    return out.astype({"tick": np.int64, "from": np.int64, "to": np.int64, "detect_s": float})
+    return out.astype({"tick": np.int64, "from": np.int64, "to": np.int64, "detect_s": float,
+                       "visit_s": float})  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -165,6 +174,16 @@ class CourseEvaluation:
         40-step window lies wholly on the trunk's terrain after 4 s)."""
         t = self.ticks[self.ticks.since >= after]
         return float((t.truth == t.pred).mean())
+
+    def counted(self, min_visit: float = MIN_VISIT) -> pd.DataFrame:
+        """The detections of boundaries whose visit lasts at least ``min_visit`` seconds."""
+        return self.detections[self.detections.visit_s >= min_visit]
+
+    def detect_quantile(self, q: float, min_visit: float = MIN_VISIT) -> float:
+        """Quantile ``q`` of the time to detect over :meth:`counted` boundaries (inf counts as
+        never; NaN when there is none)."""
+        d = self.counted(min_visit).detect_s
+        return float(np.quantile(d, q, method="inverted_cdf")) if len(d) else float("nan")
 
     @property
     def median_detect(self) -> float:

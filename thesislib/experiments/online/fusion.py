@@ -48,8 +48,10 @@ __all__ = [
 #: (lpzrobots' amosIIconf.cpp, field notes).
 ROW_OFFSET = np.array([0.15, 0.0, -0.19, 0.15, 0.0, -0.19])
 ROW_OFFSET.setflags(write=False)
-#: Default evidence weight of one stride's likelihoods (chosen on the training seeds' courses,
-#: notebook 11: fusion table).
+#: Default evidence weight of one stride's likelihoods (chosen among 0.3, 0.5, 0.7 and 1 on 8
+#: tuning courses of outdoor strips, seeds 70,000-70,007, that no table or bench walks: 1 detects
+#: fastest, 1.6 s median, at 1.8 false switches per minute; 0.5: 2.8 s at 0.56; notebook 11's
+#: fusion table shows the same trade-off on its own courses).
 FUSION_EVIDENCE = 0.5
 #: Default step of the filter's path, in ticks (0.5 s).
 FUSION_STEP = 5

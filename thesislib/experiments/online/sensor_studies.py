@@ -23,7 +23,7 @@ from ...terrains import TERRAIN_NAMES
 from ..terrain.classifiers import make_classifier, observation_split, preprocess
 from .classifier import fit_online
 from .data import OnlineBudget, RealisticRuns, run_split, window_data
-from .evaluation import GAIT_PERIOD, evaluate_beliefs, feet_truth, six_feet_since
+from .evaluation import GAIT_PERIOD, MIN_VISIT, evaluate_beliefs, feet_truth, six_feet_since
 from .filtering import switches_per_minute
 from .legs import LegClassifier, stride_data, window_accuracy
 
@@ -44,15 +44,18 @@ def course_summary(name: str, beliefs, decisions, courses, walk_decisions) -> di
     """One row: ``beliefs`` / ``decisions`` (one array per course, NaN / -1 where none) on the
     courses (boundaries by the feet) and the decisions on the long single-terrain walks."""
     ev = evaluate_beliefs(beliefs, courses, "feet", decisions)
-    d = ev.detections.detect_s.to_numpy()
+    d = ev.counted().detect_s.to_numpy()
+    brief = ev.detections[ev.detections.visit_s < MIN_VISIT]
     return {
         "decision": name,
         "per-tick accuracy": ev.accuracy,
         "settled (1 stride after 6 feet on the patch)": ev.settled_on_patch(GAIT_PERIOD),
-        "median detect (s)": ev.median_detect,
-        "p90 detect (s)": ev.p90_detect,
+        "median detect (s)": ev.detect_quantile(0.5),
+        "p90 detect (s)": ev.detect_quantile(0.9),
         "undetected": int(np.isinf(d).sum()),
         "boundaries": len(d),
+        f"brief visits (< {MIN_VISIT:g} s)": len(brief),
+        "brief visits detected": int(np.isfinite(brief.detect_s).sum()),
         "false switches per min": float(np.mean([switches_per_minute(p) for p in walk_decisions]))
         if len(walk_decisions)
         else float("nan"),
@@ -88,8 +91,10 @@ def loss_table(beliefs, decisions, courses) -> pd.DataFrame:
     for k in ("settled (six feet, >= 1 stride)", "first stride with all six feet on the patch",
               "feet on two patches", "other"):  # fmt: skip
         m = cls == k
+        if not m.any():  # (no tick of this kind: no row, rather than a NaN accuracy)
+            continue
         rows.append({"where": k, "share of ticks": float(m.mean()),
-                     "accuracy": float(1 - wrong[m].mean()) if m.any() else float("nan"),
+                     "accuracy": float(1 - wrong[m].mean()),
                      "share of errors": float(wrong[m].sum() / max(wrong.sum(), 1))})  # fmt: skip
     return pd.DataFrame(rows)
 

@@ -22,7 +22,7 @@ from .fusion import FUSION_EVIDENCE, FUSION_STEP
 from .legs import LegClassifier, fit_legs, stride_data
 from .sensor import SWITCH_AT, WINDOW_EVIDENCE, TerrainSensor
 
-__all__ = ["SensorConfig", "SENSOR", "fit_sensor", "with_fusion"]
+__all__ = ["SensorConfig", "SENSOR", "fit_sensor", "fit_window", "fit_leg_ensemble", "with_fusion"]
 
 _VERSION = 1
 
@@ -114,30 +114,93 @@ class SensorConfig:
 SENSOR = SensorConfig()
 
 
-def _encode(parts: tuple) -> store.Entry:
-    win, legs, info = parts
-    arrays = {"win_mean": win.mean, "win_scale": win.scale, "leg_mean": legs.mean,
-              "leg_scale": legs.scale}  # fmt: skip
+def _encode_window(parts: tuple) -> store.Entry:
+    win, info = parts
+    arrays = {"mean": win.mean, "scale": win.scale}
     for k, net in enumerate((win.network, *win.ensemble)):
-        arrays.update(net.to_arrays(f"win{k}_"))
-    for k, net in enumerate(legs.networks):
-        arrays.update(net.to_arrays(f"leg{k}_"))
-    meta = {"info": info, "win_members": 1 + len(win.ensemble), "leg_members": len(legs.networks),
-            "window": win.window, "n_bins": win.n_bins}  # fmt: skip
+        arrays.update(net.to_arrays(f"net{k}_"))
+    meta = {"info": info, "members": 1 + len(win.ensemble), "window": win.window,
+            "n_bins": win.n_bins}  # fmt: skip
     return store.Entry(arrays=arrays, meta=meta)
 
 
-def _decode(entry: store.Entry) -> tuple:
+def _decode_window(entry: store.Entry) -> tuple:
     a, m = entry.arrays, entry.meta
-    wn = [FeedForwardNetwork.from_arrays(a, f"win{k}_") for k in range(m["win_members"])]
-    ln = [FeedForwardNetwork.from_arrays(a, f"leg{k}_") for k in range(m["leg_members"])]
-    win = OnlineClassifier(wn[0], a["win_mean"], a["win_scale"], int(m["window"]), "thesis",
-                           int(m["n_bins"]), ensemble=tuple(wn[1:]))  # fmt: skip
-    legs = LegClassifier(tuple(ln), a["leg_mean"], a["leg_scale"])
-    info = m["info"]
-    win.info = dict(info["window"])
-    legs.info = dict(info["legs"])
-    return win, legs, info
+    nets = [FeedForwardNetwork.from_arrays(a, f"net{k}_") for k in range(m["members"])]
+    win = OnlineClassifier(nets[0], a["mean"], a["scale"], int(m["window"]), "thesis",
+                           int(m["n_bins"]), ensemble=tuple(nets[1:]))  # fmt: skip
+    win.info = dict(m["info"])
+    return win, m["info"]
+
+
+def _encode_legs(parts: tuple) -> store.Entry:
+    legs, info = parts
+    arrays = {"mean": legs.mean, "scale": legs.scale}
+    for k, net in enumerate(legs.networks):
+        arrays.update(net.to_arrays(f"net{k}_"))
+    return store.Entry(arrays=arrays, meta={"info": info, "members": len(legs.networks)})
+
+
+def _decode_legs(entry: store.Entry) -> tuple:
+    a, m = entry.arrays, entry.meta
+    nets = [FeedForwardNetwork.from_arrays(a, f"net{k}_") for k in range(m["members"])]
+    legs = LegClassifier(tuple(nets), a["mean"], a["scale"])
+    legs.info = dict(m["info"])
+    return legs, m["info"]
+
+
+def fit_window(
+    runs: RealisticRuns,
+    budget: OnlineBudget,
+    config: SensorConfig = SENSOR,
+    observation: int = 0,
+    *,
+    cache: bool = True,
+) -> tuple[OnlineClassifier, dict]:
+    """The sensor's window ensemble (:func:`~.classifier.fit_online`), cached in the store."""
+    check_type(runs, "runs", RealisticRuns)
+    check_type(config, "config", SensorConfig)
+    observation = check_count(observation, "observation", minimum=0)
+
+    def compute():
+        win, info = fit_online(runs, budget, window=config.window, hidden=config.window_hidden,
+                               observation=observation, learning_rate=config.learning_rate,
+                               members=config.window_members, epochs=config.epochs)  # fmt: skip
+        return win, _plain({k: v for k, v in info.items() if k != "data"})
+
+    key = {"runs": runs.config, "budget": {"epochs": budget.epochs, "patience": budget.patience},
+           "config": {k: v for k, v in config.training_key().items() if not k.startswith("leg")},
+           "observation": observation}  # fmt: skip
+    if not (cache and runs.config):
+        return compute()
+    return store.cached(data_dir() / "online", "sensor_window", stage="online_sensor",
+                        version=_VERSION, config=key, compute=compute, encode=_encode_window,
+                        decode=_decode_window)  # fmt: skip
+
+
+def fit_leg_ensemble(
+    runs: RealisticRuns, config: SensorConfig = SENSOR, observation: int = 0, *, cache: bool = True
+) -> tuple[LegClassifier, dict]:
+    """The sensor's leg ensemble (:func:`~.legs.fit_legs`), cached in the store."""
+    check_type(runs, "runs", RealisticRuns)
+    check_type(config, "config", SensorConfig)
+    observation = check_count(observation, "observation", minimum=0)
+
+    def compute():
+        legs, info = fit_legs(runs, run_split(runs, observation), hidden=config.leg_hidden,
+                              members=config.leg_members, epochs=config.leg_epochs,
+                              patience=config.patience, learning_rate=config.learning_rate,
+                              seed=observation, strides=stride_data(runs))  # fmt: skip
+        return legs, _plain(info)
+
+    key = {"runs": runs.config, "observation": observation,
+           "config": {k: v for k, v in config.training_key().items()
+                      if k.startswith("leg") or k in ("patience", "learning_rate")}}  # fmt: skip
+    if not (cache and runs.config):
+        return compute()
+    return store.cached(data_dir() / "online", "sensor_legs", stage="online_sensor",
+                        version=_VERSION, config=key, compute=compute, encode=_encode_legs,
+                        decode=_decode_legs)  # fmt: skip
 
 
 def fit_sensor(
@@ -149,39 +212,18 @@ def fit_sensor(
     cache: bool = True,
 ) -> tuple[TerrainSensor, dict]:
     """The :class:`~.sensor.TerrainSensor` of ``config`` trained on observation
-    ``observation``'s split of ``runs`` (cached in the store under ``data/online/sensor``).
+    ``observation``'s split of ``runs``: :func:`fit_window` and :func:`fit_leg_ensemble`, each
+    cached in the store under ``data/online``.
 
     Returns the sensor and ``{"window": {...}, "legs": {...}}``: each ensemble's validation and
     test accuracy (window accuracy on the test runs' windows; per stride for the legs) and
     epochs.
     """
-    check_type(runs, "runs", RealisticRuns)
-    check_type(config, "config", SensorConfig)
-    observation = check_count(observation, "observation", minimum=0)
-
-    def compute():
-        win, winfo = fit_online(runs, budget, window=config.window, hidden=config.window_hidden,
-                                observation=observation, learning_rate=config.learning_rate,
-                                members=config.window_members, epochs=config.epochs)  # fmt: skip
-        winfo = {k: v for k, v in winfo.items() if k != "data"}
-        legs, linfo = fit_legs(runs, run_split(runs, observation), hidden=config.leg_hidden,
-                               members=config.leg_members, epochs=config.leg_epochs,
-                               patience=config.patience, learning_rate=config.learning_rate,
-                               seed=observation, strides=stride_data(runs))  # fmt: skip
-        return win, legs, {"window": _plain(winfo), "legs": _plain(linfo)}
-
-    key = {"runs": runs.config, "budget": {"epochs": budget.epochs, "patience": budget.patience},
-           "config": config.training_key(), "observation": observation}  # fmt: skip
-    if cache and runs.config:
-        win, legs, info = store.cached(
-            data_dir() / "online", "sensor", stage="online_sensor", version=_VERSION,
-            config=key, compute=compute, encode=_encode, decode=_decode,
-        )  # fmt: skip
-    else:
-        win, legs, info = compute()
+    win, winfo = fit_window(runs, budget, config, observation, cache=cache)
+    legs, linfo = fit_leg_ensemble(runs, config, observation, cache=cache)
     sensor = TerrainSensor(legs, win if config.use_window else None, config.fusion,
                            config.window_evidence, switch_at=config.switch_at)  # fmt: skip
-    return sensor, info
+    return sensor, {"window": winfo, "legs": linfo}
 
 
 def _plain(d: dict) -> dict:
