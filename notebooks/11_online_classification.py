@@ -181,8 +181,11 @@ steps.round(3)
 # behind (amosIIconf.cpp), i.e. 3 s and 3.8 s at 0.05 m/s. The belief at a tick is the smoothed
 # one (forward over every step, backward from the front legs' latest strides), so a boundary is
 # decided when the middle legs reach it, on what the front legs felt before. The decision holds
-# until another terrain is believed at least 0.5. Evidence weights (0.5 per stride, 1 per
-# window) were chosen on courses with other seeds before these were walked. Rows: the previous
+# until another terrain is believed at least 0.5. The evidence weights (0.5 per stride, 0.5 per
+# window's worth of ticks) were chosen on 8 tuning courses with other seeds (70,000+) before
+# these were walked. A boundary counts for the time to detect when the robot then stays on the
+# new patch at least 5 s (the p90 target plus the 1 s hold): the open-loop robot wanders, and a
+# shorter visit is counted apart as a brief visit. Rows: the previous
 # pipeline, the legs alone without and with their places, and the sensor (legs with their
 # places and the window ensemble); the whole tick of each, in microseconds on this machine.
 
@@ -230,12 +233,9 @@ detect_table.round(3)
 # %%
 grid = {
     "defaults": {},
-    "stride evidence 0.3": {"evidence": 0.3},
     "stride evidence 1.0": {"evidence": 1.0},
-    "window evidence 0.5": {"window_evidence": 0.5},
     "window evidence 2": {"window_evidence": 2.0},
     "0.5 changes per minute": {"per_minute": 0.5},
-    "8 changes per minute": {"per_minute": 8.0},
     "decision at belief 0.8": {"switch_at": 0.8},
     "speed 0.08 m/s": {"speed": 0.08},
 }

@@ -146,9 +146,9 @@ ONLINE_BUDGETS: dict[str, OnlineBudget] = {
         mlp_epochs=30,
         forest_trees=100,
         window_lengths=(5, 10, 20, 40, 60, 80),
-        courses=20,
+        courses=12,
         course_patches=4,
-        walks_per_terrain=2,
+        walks_per_terrain=1,
     ),
 }
 

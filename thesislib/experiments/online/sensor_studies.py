@@ -152,9 +152,9 @@ def kitt_steps(runs: RealisticRuns, budget: OnlineBudget, sensor_window, more_ru
     h_small = (20,)
     h_wide = tuple(sensor_window.network.structure[1:-1])
     for name, kw in (
-        ("[240, 20, 14], Eq 4.6 values, fixed epochs", dict(hidden=h_small, standardise=False,
-                                                            patience=False, epochs=60)),
-        ("+ standardised inputs", dict(hidden=h_small, patience=False, epochs=60)),
+        ("[240, 20, 14], Eq 4.6 values, 30 epochs", dict(hidden=h_small, standardise=False,
+                                                         patience=False, epochs=30)),
+        ("+ standardised inputs", dict(hidden=h_small, patience=False, epochs=30)),
         ("+ early stopping on validation windows", dict(hidden=h_small)),
         (f"+ width {list(h_wide)}", dict(hidden=h_wide)),
         (f"+ depth {[*h_wide, h_wide[0] // 2]}", dict(hidden=(*h_wide, h_wide[0] // 2))),
