@@ -11,9 +11,8 @@ different seeds form an ensemble (their outputs averaged).
   another trainer can replace it);
 - :func:`fit_legs`: a :class:`LegClassifier` on a run split's training strides, early-stopped on
   its validation strides;
-- :meth:`LegClassifier.stride_outputs`: every stride of a walk with its likelihoods;
-  :meth:`LegClassifier.predict_run` fuses them into a belief per tick with
-  :class:`~.fusion.LegFusionFilter`; :meth:`LegClassifier.stepper` runs the same tick by tick;
+- :meth:`LegClassifier.stride_outputs`: every stride of a walk with its likelihoods (the
+  :class:`~.sensor.TerrainSensor` fuses them, tick by tick or for a whole walk);
 - :func:`window_accuracy`: accuracy on the runs' windows, fusing the strides inside each window.
 """
 
@@ -27,12 +26,10 @@ from ...checks import check_count, check_number, check_type
 from ...features.strides import (
     N_LEGS,
     N_STRIDE_FEATURES,
-    StrideTracker,
     check_leg,
     walk_strides,
 )
-from ...nn import TRANSFERS, FeedForwardNetwork
-from ...sim.walk import CourseRun
+from ...nn import FeedForwardNetwork
 from ...terrains import TERRAIN_NAMES
 from .data import FIRST_TICK, RealisticRuns, check_walk_values, window_starts
 
@@ -40,7 +37,7 @@ __all__ = [
     "StrideData",
     "stride_data",
     "LegClassifier",
-    "LegStepper",
+    "ensemble_outputs",
     "train_members",
     "fit_legs",
     "window_accuracy",
@@ -117,9 +114,6 @@ class LegClassifier:
     mean, scale : ndarray, shape (N_STRIDE_FEATURES,)
         Standardisation of the stride features (training split).
     terrain_names : tuple of str
-    fusion : dict
-        Parameters of :class:`~.fusion.LegFusionFilter` for :meth:`predict_run` and
-        :meth:`stepper` (default: its defaults).
     info : dict
     """
 
@@ -127,7 +121,6 @@ class LegClassifier:
     mean: np.ndarray
     scale: np.ndarray
     terrain_names: tuple = TERRAIN_NAMES
-    fusion: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -153,7 +146,6 @@ class LegClassifier:
         if (self.scale <= 0).any():
             raise ValueError("scale must be positive (a standard deviation per feature)")
         self.terrain_names = tuple(self.terrain_names)
-        self.fusion = dict(self.fusion)
 
     @property
     def n_synapses(self) -> int:
@@ -187,24 +179,6 @@ class LegClassifier:
             return np.zeros((0, len(self.terrain_names))), leg, bounds
         return self.predict_proba_strides(F, leg), leg, bounds
 
-    def predict_walk(self, values, phase) -> np.ndarray:
-        """Fused beliefs (n_ticks, n_terrains) of one walk (:class:`~.fusion.LegFusionFilter`
-        with :attr:`fusion`); NaN rows before the first stride."""
-        from .fusion import LegFusionFilter
-
-        P, leg, bounds = self.stride_outputs(values, phase)
-        filt = LegFusionFilter(len(self.terrain_names), **self.fusion)
-        return filt.run(len(np.asarray(values)), P, leg, bounds)
-
-    def predict_run(self, run: CourseRun) -> np.ndarray:
-        """:meth:`predict_walk` of a course run."""
-        check_type(run, "run", CourseRun, "a CourseRun (thesislib.sim.simulate_course)")
-        return self.predict_walk(run.values, run.phase)
-
-    def stepper(self) -> LegStepper:
-        """Tick by tick, as a robot runs it: stride tracking, the networks, the fusion."""
-        return LegStepper(self)
-
 
 def _normalised(out: np.ndarray) -> np.ndarray:
     p = np.maximum(out, 0.0)
@@ -215,38 +189,19 @@ def _normalised(out: np.ndarray) -> np.ndarray:
     return p
 
 
-class LegStepper:
-    """:meth:`LegClassifier.predict_walk` one tick at a time: :meth:`step` takes the 24 sensors
-    and the CPG phase and returns the fused belief (None before the first stride)."""
-
-    def __init__(self, clf: LegClassifier):
-        from .fusion import LegFusionFilter
-
-        self.clf = check_type(clf, "clf", LegClassifier)
-        self.tracker = StrideTracker()
-        self.filter = LegFusionFilter(len(clf.terrain_names), **clf.fusion)
-        self._mean, self._inv = clf.mean, 1.0 / clf.scale
-        self._nets = [list(zip(n.weights, n.biases, strict=True)) for n in clf.networks]
-        self._f = [TRANSFERS[n.transfer].inplace for n in clf.networks]
-        self._hot = np.eye(N_LEGS)
-        self._belief = None
-
-    def step(self, values, phase: float) -> np.ndarray | None:
-        """One tick; a bad tick raises ``ValueError`` and changes nothing."""
-        t = self.tracker.tick
-        for legs, F, start in self.tracker.update(values, phase):
-            a0 = np.concatenate([(F - self._mean) * self._inv, self._hot[legs]], axis=1)
-            p = 0.0
-            for layers, f in zip(self._nets, self._f, strict=True):
-                a = a0
-                for W, b in layers:
-                    a = a @ W
-                    a += b
-                    f(a)
-                p = p + _normalised(a)
-            self.filter.add_strides(t, p / len(self._nets), legs, start)
-        b = self.filter.belief(t)
-        return b
+def ensemble_outputs(a0: np.ndarray, layers: list, transfer) -> np.ndarray:
+    """The mean of the members' normalised outputs (k, n_out) for inputs ``a0`` (k, n_in):
+    ``layers`` holds each member's ``[(W, b), ...]``, ``transfer`` the in-place transfer
+    function. A robot's tick and the batch path both use it (the same bytes)."""
+    p = 0.0
+    for member in layers:
+        a = a0
+        for W, b in member:
+            a = a @ W
+            a += b
+            transfer(a)
+        p = p + _normalised(a)
+    return p / len(layers)
 
 
 def train_members(
@@ -289,7 +244,6 @@ def fit_legs(
     learning_rate: float = 0.1,
     seed: int = 0,
     strides: StrideData | None = None,
-    fusion: dict | None = None,
 ) -> tuple[LegClassifier, dict]:
     """A :class:`LegClassifier` trained on the strides of ``split``'s training runs
     (``split`` = (train, validation, test) run indices, :func:`~.data.run_split`).
@@ -312,7 +266,7 @@ def fit_legs(
     A = [proto.inputs(d.X, d.leg) for d in (tr, va, te)]
     nets = train_members(A[0], tr.y, A[1], va.y, hidden, [seed + 101 * k for k in range(members)],
                          epochs, patience, learning_rate)  # fmt: skip
-    clf = LegClassifier(tuple(nets), mean, scale, fusion=fusion or {})
+    clf = LegClassifier(tuple(nets), mean, scale)
     info = {
         "val_accuracy": float((clf.predict_proba_strides(va.X, va.leg).argmax(1) == va.y).mean()),
         "test_accuracy": float((clf.predict_proba_strides(te.X, te.leg).argmax(1) == te.y).mean()),

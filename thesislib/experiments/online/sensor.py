@@ -31,7 +31,7 @@ from ...sim.walk import CourseRun
 from .classifier import OnlineClassifier
 from .data import FIRST_TICK, check_walk_values
 from .fusion import LegFusionFilter
-from .legs import LegClassifier, _normalised
+from .legs import LegClassifier, ensemble_outputs
 
 __all__ = ["TerrainSensor", "SensorStepper", "WINDOW_EVIDENCE", "SWITCH_AT", "Decision"]
 
@@ -206,7 +206,7 @@ class SensorStepper:
         lc = sensor.legs
         self._mean, self._scale = lc.mean, lc.scale
         self._nets = [list(zip(n.weights, n.biases, strict=True)) for n in lc.networks]
-        self._f = [TRANSFERS[n.transfer].inplace for n in lc.networks]
+        self._f = TRANSFERS[lc.networks[0].transfer].inplace
         self._hot = np.eye(6)
         self._prev = None
         win = sensor.window
@@ -221,29 +221,13 @@ class SensorStepper:
     def likelihoods(self, F: np.ndarray, legs: np.ndarray) -> np.ndarray:
         """The ensemble's likelihoods (k, n_classes) of stride features (k, F) of ``legs``."""
         a0 = np.concatenate([(F - self._mean) / self._scale, self._hot[legs]], axis=1)
-        p = 0.0
-        for layers, f in zip(self._nets, self._f, strict=True):
-            a = a0
-            for W, b in layers:
-                a = a @ W
-                a += b
-                f(a)
-            p = p + _normalised(a)
-        return p / len(self._nets)
+        return ensemble_outputs(a0, self._nets, self._f)
 
     def window_outputs(self, features: np.ndarray) -> np.ndarray:
         """The window ensemble's outputs (n_classes,) (normalised, averaged) of one window's
         features (n_features,)."""
         a0 = ((features[self._widx] - self._wmean) / self._wscale)[None]
-        p = 0.0
-        for layers in self._wnets:
-            a = a0
-            for W, b in layers:
-                a = a @ W
-                a += b
-                self._wf(a)
-            p = p + _normalised(a)
-        return (p / len(self._wnets))[0]
+        return ensemble_outputs(a0, self._wnets, self._wf)[0]
 
     def step(self, values, phase: float) -> np.ndarray | None:
         """One tick: Table 4.1's 24 sensors and the CPG phase (rad); the belief (n_classes,)

@@ -25,6 +25,7 @@ from .classifier import fit_online
 from .data import OnlineBudget, RealisticRuns, run_split, window_data
 from .evaluation import GAIT_PERIOD, MIN_VISIT, evaluate_beliefs, feet_truth, six_feet_since
 from .filtering import switches_per_minute
+from .fusion import FUSION_EVIDENCE
 from .legs import LegClassifier, stride_data, window_accuracy
 
 __all__ = [
@@ -112,13 +113,9 @@ def leg_table(legs: LegClassifier, runs: RealisticRuns, observation: int = 0) ->
             for k in range(6)]  # fmt: skip
     rows.append({"evidence": "one stride of any leg", "accuracy": float(right.mean())})
     for w in CEILING_WINDOWS:
-        acc = window_accuracy(P, te, runs.y, te_runs, w, runs.values.shape[1], legs_evidence(legs))
+        acc = window_accuracy(P, te, runs.y, te_runs, w, runs.values.shape[1], FUSION_EVIDENCE)
         rows.append({"evidence": f"the strides inside a {w}-tick window", "accuracy": acc})
     return pd.DataFrame(rows)
-
-
-def legs_evidence(legs: LegClassifier) -> float:
-    return float(legs.fusion.get("evidence", 1.0))
 
 
 def _kitt_fit(runs, budget, *, hidden, members=1, standardise=True, patience=True, epochs=None):
