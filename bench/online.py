@@ -66,6 +66,11 @@ def main(argv: list[str] | None = None) -> int:
                         metavar=("MIN", "MAX"), help="strip lengths in metres (2 6)")  # fmt: skip
     args = parser.parse_args(argv)
     lo, hi = args.length
+    strips = {**online_eval.OUTDOOR, "length": (lo, hi)}
+    try:  # bad lengths are refused before anything is trained or simulated
+        online_eval.course_layouts(1, PATCHES, online_eval.COURSE_SEED, **strips)
+    except ValueError as err:
+        parser.error(f"--length {lo:g} {hi:g}: {err}")
     seed = int(os.environ.get("THESIS_BENCH_SEED", "0") or 0)
     if seed < 0:
         raise SystemExit(f"THESIS_BENCH_SEED must be >= 0, got {seed}")
@@ -84,7 +89,6 @@ def main(argv: list[str] | None = None) -> int:
     X, y, _ = window_data(fresh, sensor.window.window, "phase", "thesis")
     acc = float((sensor.window.predict_features(X) == y).mean())
     forest = _forest_accuracy(runs, budget, sensor, X, y)
-    strips = {**online_eval.OUTDOOR, "length": (lo, hi)}
     courses = online_eval.simulate_courses(
         COURSES, PATCHES, seed=online_eval.COURSE_SEED + 1000 * (seed + 1), **strips
     )
