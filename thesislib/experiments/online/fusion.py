@@ -117,6 +117,7 @@ class LegFusionFilter:
     def reset(self) -> None:
         """Forget every stride."""
         self._E: dict[int, np.ndarray] = {}  # step -> summed weighted log likelihoods
+        self._L: dict[int, np.ndarray] = {}  # step -> exp(E - max E), made when first needed
         self._alpha: dict[int, np.ndarray] = {}  # step -> filtered belief (evidence <= step)
         self._base_k: int | None = None  # every step <= it is final; its belief is _base
         self._base = np.full(self.n_classes, 1.0 / self.n_classes)
@@ -148,10 +149,16 @@ class LegFusionFilter:
         start = np.broadcast_to(np.asarray(start, dtype=float), legs.shape)
         if not np.isfinite(start).all() or (start >= tick).any():
             raise ValueError(f"a stride must start before it ends (tick {tick}), got {start}")
-        logp = np.log(np.maximum(P / P.sum(axis=1, keepdims=True), self.floor)) * self.evidence
-        centre = (start + tick) / 2.0 + self.lead[legs]
-        for c, row in zip(centre, logp, strict=True):
-            self._add(float(c), row)
+        self.add_checked_strides(tick, P, legs, start)
+
+    def add_checked_strides(self, tick: int, P: np.ndarray, legs: np.ndarray, start) -> None:
+        """:meth:`add_strides` without its checks, for inputs already known good (the sensor's
+        own networks' outputs, rows summing to 1): a robot's tick skips the checks' cost."""
+        logp = np.log(np.maximum(P / P.sum(axis=1, keepdims=True), self.floor))
+        logp *= self.evidence
+        centre = (start + tick) * 0.5 + self.lead[legs]
+        for c, row in zip(centre.tolist(), logp, strict=True):
+            self._add(c, row)
 
     def add_window(self, tick: int, outputs, window: int, weight: float) -> None:
         """A window classifier's outputs (n_classes,) for the ``window`` ticks ending with
@@ -165,10 +172,15 @@ class LegFusionFilter:
             )
         window = check_count(window, "window", hint="ticks per window")
         weight = check_number(weight, "weight", 0.0, hint="the exponent on the outputs")
-        total = p.sum()
-        if total <= 0 or weight == 0:
+        if p.sum() <= 0 or weight == 0:
             return
-        self._add(tick - (window - 1) / 2.0, np.log(np.maximum(p / total, self.floor)) * weight)
+        self.add_checked_window(tick, p, window, weight)
+
+    def add_checked_window(self, tick: int, p: np.ndarray, window: int, weight: float) -> None:
+        """:meth:`add_window` without its checks (outputs known good, summing to more than 0)."""
+        row = np.log(np.maximum(p * (1.0 / p.sum()), self.floor))
+        row *= weight
+        self._add(tick - (window - 1) / 2.0, row)
 
     def _add(self, centre: float, row: np.ndarray) -> None:
         k = self._step(centre)
@@ -178,12 +190,24 @@ class LegFusionFilter:
             return
         e = self._E.get(k)
         self._E[k] = row if e is None else e + row
+        self._L.pop(k, None)
         self._dirty = k if self._dirty is None else min(self._dirty, k)
         self._top_e = k if self._top_e is None else max(self._top_e, k)
         self._cached = None
 
     def _predict(self, a: np.ndarray) -> np.ndarray:
         return a * self._stay + self._move
+
+    def _like(self, k: int) -> np.ndarray | None:
+        """exp(E - max E) of step ``k`` (None without evidence), cached until E changes."""
+        out = self._L.get(k)
+        if out is None:
+            e = self._E.get(k)
+            if e is None:
+                return None
+            out = np.exp(e - e.max())
+            self._L[k] = out
+        return out
 
     def _forward(self, upto: int) -> None:
         """Bring the filtered beliefs of steps up to ``upto`` up to date."""
@@ -195,9 +219,9 @@ class LegFusionFilter:
         prev = self._base if k0 == self._base_k + 1 else self._alpha[k0 - 1]
         for k in range(k0, upto + 1):
             a = self._predict(prev)
-            e = self._E.get(k)
-            if e is not None:
-                a = a * np.exp(e - e.max())
+            lk = self._like(k)
+            if lk is not None:
+                a *= lk
                 a *= 1.0 / a.sum()
             self._alpha[k] = a
             prev = a
@@ -214,6 +238,7 @@ class LegFusionFilter:
         for k in range(self._base_k + 1, final + 1):
             self._alpha.pop(k, None)
             self._E.pop(k, None)
+            self._L.pop(k, None)
         self._base_k = final
         if self._top_a is not None and self._top_a <= final:
             self._top_a = None
@@ -236,9 +261,10 @@ class LegFusionFilter:
         if self.geometry and last > kt:
             beta = np.ones(self.n_classes)
             for k in range(last, kt, -1):
-                e = self._E.get(k)
-                v = beta * np.exp(e - e.max()) if e is not None else beta
-                beta = v * self._stay + self._move * v.sum()
+                lk = self._like(k)
+                v = beta * lk if lk is not None else beta
+                beta = v * self._stay
+                beta += self._move * v.sum()
                 beta *= 1.0 / beta.sum()
             a = a * beta
             a = a / a.sum()

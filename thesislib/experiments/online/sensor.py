@@ -143,10 +143,12 @@ class TerrainSensor:
             if j < len(events) and events[j] == t:
                 m = ends == t
                 if m.any():
-                    filt.add_strides(t, stepper.likelihoods(F[m], leg[m]), leg[m], bounds[m, 0])
+                    filt.add_checked_strides(
+                        t, stepper.likelihoods(F[m], leg[m]), leg[m], bounds[m, 0]
+                    )
                 if W is not None and W[j] is not None:
                     gap = t - prev if prev is not None else self.window.window
-                    filt.add_window(t, W[j], self.window.window,
+                    filt.add_checked_window(t, W[j], self.window.window,
                                     self.window_evidence * min(gap, self.window.window)
                                     / self.window.window)  # fmt: skip
                 prev = t
@@ -246,14 +248,15 @@ class SensorStepper:
                     starts.append(np.full(len(lg), start))
             if legs:
                 legs, F = np.concatenate(legs), np.concatenate(F)
-                self.filter.add_strides(t, self.likelihoods(F, legs), legs, np.concatenate(starts))
+                self.filter.add_checked_strides(t, self.likelihoods(F, legs), legs,
+                                                np.concatenate(starts))  # fmt: skip
             if s.window is not None:
                 w = s.window.window
                 if t - w + 1 >= s.first_tick:
                     v, ph = self.tracker.recent(w)
                     f = fold_window(v, ph, s.window.n_bins)
                     gap = t - self._prev if self._prev is not None else w
-                    self.filter.add_window(t, self.window_outputs(f), w,
+                    self.filter.add_checked_window(t, self.window_outputs(f), w,
                                            s.window_evidence * min(gap, w) / w)  # fmt: skip
             self._prev = t
         b = self.filter.belief(t)
