@@ -82,18 +82,14 @@ MAX_GROUND_CELLS = 4_000_000
 #: Longest walk (s): one hour, 36,000 ticks and 360,000 physics steps (the trajectory alone is
 #: 72 MB); the studies walk 5-60 s.
 MAX_DURATION = 3600.0
-#: strip_course's default strip length (m): barely longer than the robot's footprint plus one
-#: 40-tick window (a stress case; the gait missions walk it).
+#: strip_course's default strip length (m): barely longer than the footprint plus one 40-tick
+#: window (a stress case; the gait missions walk it). Outdoor patches are metres long:
 STRIP_LENGTH = (0.6, 0.9)
-#: Patch lengths (m) of the size a robot meets outdoors: a lawn, a gravel path or a sand patch
-#: is metres long (the online evaluation's default).
 OUTDOOR_LENGTH = (2.0, 6.0)
-#: Width (m) of outdoor courses: the open-loop gait does not keep its heading over metres (it
-#: turns 20-70 degrees per 5 s on gravel, rock and sand; measured on 8 courses of 4 patches of
-#: 2-6 m, lateral drift up to 7 m in 200-370 s), so the strips reach 15 m to either side.
+#: Width (m) of outdoor courses: the open-loop gait turns 20-70 degrees per 5 s on gravel, rock
+#: and sand (lateral drift up to 7 m in 200-370 s on 8 courses of 4 patches of 2-6 m); and ground
+#: behind the start (m), so that a robot that turns round does not fall off the back.
 OUTDOOR_WIDTH = 30.0
-#: Ground (m) of the first strip behind the start on outdoor courses (a robot that turns round
-#: must not fall off the back).
 OUTDOOR_BEHIND = 5.0
 
 
