@@ -272,11 +272,8 @@ def strip_course(
     +x; the duration is the time to reach the middle of the last strip at
     :data:`NOMINAL_SPEED`, and the last strip is long enough for :data:`MAX_SPEED`. ``behind``
     (m) extends the first strip behind its start (its drawn length counts from 0); outdoor
-    courses use :data:`OUTDOOR_LENGTH`, :data:`OUTDOOR_WIDTH` and :data:`OUTDOOR_BEHIND`.
-
-    Bad lengths (not two finite numbers, ``min <= 0``, ``max < min``) raise ``ValueError``
-    naming the value, as does a layout whose patches would leave the robot off the ground
-    (:class:`CourseLayout`).
+    courses use :data:`OUTDOOR_LENGTH`, :data:`OUTDOOR_WIDTH` and :data:`OUTDOOR_BEHIND`. Bad
+    lengths (not finite, ``min <= 0``, ``max < min``) raise ``ValueError`` naming the value.
     """
     seed = check_seed(seed)
     n_patches = check_count(n_patches, "n_patches", maximum=MAX_PATCHES)
