@@ -21,7 +21,6 @@ import pandas as pd
 
 from ...terrains import TERRAIN_NAMES
 from ..terrain.classifiers import make_classifier, observation_split, preprocess
-from .classifier import fit_online
 from .data import OnlineBudget, RealisticRuns, run_split, window_data
 from .evaluation import GAIT_PERIOD, MIN_VISIT, evaluate_beliefs, feet_truth, six_feet_since
 from .filtering import switches_per_minute
@@ -35,10 +34,13 @@ __all__ = [
     "kitt_steps",
     "ceiling_table",
     "CEILING_WINDOWS",
+    "CEILING_PATIENCE",
 ]
 
 #: Window lengths (ticks) of the ceiling table under the realistic protocol.
 CEILING_WINDOWS = (40, 80)
+#: Early stopping of the ceiling's kitt_nn: epochs without a better validation accuracy.
+CEILING_PATIENCE = 8
 
 
 def course_summary(name: str, beliefs, decisions, courses, walk_decisions) -> dict:
@@ -130,7 +132,7 @@ def _kitt_fit(runs, budget, *, hidden, members=1, standardise=True, patience=Tru
         Xtr, Xva, Xte = preprocess("standardise", Xtr, Xva, Xte)
     ep = budget.epochs if epochs is None else epochs
     nets = train_members(Xtr, ytr, Xva, yva, hidden, [1000 * k for k in range(members)], ep,
-                         budget.patience if patience else ep + 1)  # fmt: skip
+                         budget.patience if patience else None)  # fmt: skip
     out = 0.0
     for n in nets:
         o = np.maximum(n.forward(Xte), 0)
@@ -138,43 +140,40 @@ def _kitt_fit(runs, budget, *, hidden, members=1, standardise=True, patience=Tru
     return float((out.argmax(axis=1) == yte).mean()), [len(n.history) for n in nets]
 
 
-def kitt_steps(runs: RealisticRuns, budget: OnlineBudget, sensor_window, more_runs=None):
+def kitt_steps(runs: RealisticRuns, budget: OnlineBudget, sensor_window, ceiling=None):
     """kitt_nn on the phase-folded 40-tick windows of observation 0, one change at a time, and
     the random forest (``budget.forest_trees`` trees) on the same standardised features.
 
-    ``sensor_window`` is the sensor's window ensemble (its first network is the wide row, the
-    ensemble the next); ``more_runs``: realistic runs with more runs per terrain (same seed), or
-    None."""
+    ``sensor_window`` is the sensor's window ensemble (the last row); ``ceiling`` (optional) is
+    :func:`ceiling_table`'s result: its 40-tick row gives the forest's accuracy (the same
+    classifier, data and split; not trained twice)."""
     rows = []
     h_small = (20,)
     h_wide = tuple(sensor_window.network.structure[1:-1])
-    for name, kw in (
+    steps = [
         ("[240, 20, 14], Eq 4.6 values, 30 epochs", dict(hidden=h_small, standardise=False,
                                                          patience=False, epochs=30)),
         ("+ standardised inputs", dict(hidden=h_small, patience=False, epochs=30)),
         ("+ early stopping on validation windows", dict(hidden=h_small)),
         (f"+ width {list(h_wide)}", dict(hidden=h_wide)),
         (f"+ depth {[*h_wide, h_wide[0] // 2]}", dict(hidden=(*h_wide, h_wide[0] // 2))),
-    ):  # fmt: skip
+    ]  # fmt: skip
+    for name, kw in steps:
         acc, ep = _kitt_fit(runs, budget, **kw)
-        rows.append({"step": name, "runs per terrain": budget.runs_per_terrain,
-                     "kitt_nn test accuracy": acc, "epochs": str(ep)})  # fmt: skip
+        rows.append({"step": name, "kitt_nn test accuracy": acc, "epochs": str(ep)})
     n_ens = 1 + len(sensor_window.ensemble)
-    rows.append({"step": f"+ ensemble of {n_ens} (the sensor's)", "runs per terrain":
-                 budget.runs_per_terrain, "kitt_nn test accuracy":
+    rows.append({"step": f"+ ensemble of {n_ens} (the sensor's)", "kitt_nn test accuracy":
                  sensor_window.info.get("test_accuracy", float("nan")),
                  "epochs": str(sensor_window.info.get("epochs"))})  # fmt: skip
-    if more_runs is not None:
-        clf, info = fit_online(more_runs, budget, hidden=h_wide, members=n_ens)
-        rows.append({"step": f"+ {len(more_runs) // len(TERRAIN_NAMES)} runs per terrain",
-                     "runs per terrain": int(more_runs.config["runs"]),
-                     "kitt_nn test accuracy": info["test_accuracy"],
-                     "epochs": str(info["epochs"])})  # fmt: skip
     out = pd.DataFrame(rows)
-    for r in [runs] + ([more_runs] if more_runs is not None else []):
-        out.loc[out["runs per terrain"] == int(r.config["runs"]), "random forest"] = _forest(
-            r, budget
-        )
+    out.insert(1, "runs per terrain", budget.runs_per_terrain)
+    if ceiling is not None:
+        c = ceiling.set_index("protocol") if "protocol" in ceiling else ceiling
+        forest = float(c.loc[f"realistic protocol, phase-folded {CEILING_WINDOWS[0]}-tick "
+                             "windows", "random forest"])  # fmt: skip
+    else:
+        forest = _forest(runs, budget)
+    out["random forest"] = forest
     return out
 
 
@@ -188,7 +187,8 @@ def _forest(runs, budget) -> float:
 
 
 def ceiling_table(runs: RealisticRuns, budget: OnlineBudget, scale=None) -> pd.DataFrame:
-    """kitt_nn ([n, 64, 14], standardised, early stopping) and the random forest on observation
+    """kitt_nn ([n, 64, 14], standardised, early stopping after :data:`CEILING_PATIENCE` epochs)
+    and the random forest on observation
     0 under: the thesis's protocol (ds_01 of this simulator: fixed CPG phase, no noise, the raw
     40-step vector after 10 steps; as many runs per terrain as ``runs``), the realistic
     protocol with phase-folded 40- and 80-tick windows; and the ds_01 network tested on the
@@ -218,7 +218,7 @@ def ceiling_table(runs: RealisticRuns, budget: OnlineBudget, scale=None) -> pd.D
     for name, (Xa, ya, Xb, yb, Xc, yc) in sets.items():
         A, B, C, *rest = preprocess("standardise", Xa, Xb, Xc,
                                     *([Xr] if name.startswith("thesis") else []))  # fmt: skip
-        kitt = make_classifier("kitt", 0, epochs=budget.epochs, patience=budget.patience,
+        kitt = make_classifier("kitt", 0, epochs=budget.epochs, patience=CEILING_PATIENCE,
                                hidden_layer_sizes=(64,))  # fmt: skip
         kitt.fit(A, ya, B, yb)
         rf = make_classifier("random_forest", 0, n_estimators=budget.forest_trees).fit(A, ya)
