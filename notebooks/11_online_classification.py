@@ -338,5 +338,8 @@ crossing = simulate_course(layout, online_eval.COURSE_SEED, REALISTIC_OPTIONS)
 beliefs = sensor.predict_run(crossing)
 path = record_crossing(crossing, None, RECORDINGS_DIR / "online_crossing.rrd", probs=beliefs,
                        probs_label="belief", title="walk across patches: the terrain sensor",
-                       leg_beliefs=sensor.leg_beliefs(crossing))  # fmt: skip
+                       leg_beliefs=sensor.leg_beliefs(crossing),
+                       about="the terrain sensor: per-leg strides (a kitt_nn ensemble shared by "
+                             "the legs) and a 40-tick window ensemble, fused with the legs' "
+                             "places")  # fmt: skip
 print(f"{path}: {path.stat().st_size / 1e6:.1f} MB")

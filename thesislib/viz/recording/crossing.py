@@ -47,17 +47,18 @@ PREDICTED_RGB8 = np.array([255, 127, 14], dtype=np.uint8)
 LABEL_HEIGHT = 0.25  # m above the trunk's centre
 
 
-def _course_text(run, classifier) -> str:
+def _course_text(run, classifier, about: str | None = None) -> str:
     """The course panel (markdown): the terrain index legend first, compact, then the course."""
     from ...terrains import TERRAIN_NAMES
 
     index = " · ".join(f"**{k}** {t}" for k, t in enumerate(TERRAIN_NAMES))
-    about = (
-        f"classifier: {classifier.network.live_structure()} ({classifier.n_synapses} "
-        f"synapses), window {classifier.window} ticks, channels {classifier.channel_set}"
-        if classifier is not None
-        else "predictions: given (one classifier per gait)"
-    )
+    if about is None:
+        about = (
+            f"classifier: {classifier.network.live_structure()} ({classifier.n_synapses} "
+            f"synapses), window {classifier.window} ticks, channels {classifier.channel_set}"
+            if classifier is not None
+            else "predictions: given (one classifier per gait)"
+        )
     gaits = " · ".join(f"**{k}** {g}" for k, g in enumerate(run.gaits))
     return (
         f"terrain index: {index}\n\n"
@@ -96,6 +97,7 @@ def record_crossing(
     power: dict | None = None,
     title: str | None = None,
     leg_beliefs=None,
+    about: str | None = None,
 ):
     """Record a :class:`~thesislib.sim.walk.CourseRun` and a classifier's predictions.
 
@@ -121,6 +123,8 @@ def record_crossing(
         Each leg's belief (e.g. its latest stride's likelihoods,
         :meth:`~thesislib.experiments.online.sensor.TerrainSensor.leg_beliefs`), NaN where it
         has none: logged as one series per leg (:func:`send_leg_beliefs`) in a plot of its own.
+    about : str, optional
+        What made the predictions, for the course panel (default: the classifier's network).
     title : str, optional
         The 3D view's title; default ``"walk across patches: online classifier"``, or with
         ``probs_label`` other than ``"predicted"`` ``"gait switching mission: <label> and gait"``.
@@ -179,7 +183,7 @@ def record_crossing(
             )
         gi = run.gait_index if run.gait_index is not None else np.zeros(len(run.truth), int)
         switched = len(run.gaits) > 1
-        rec.log("terrain/legend", rr.TextDocument(_course_text(run, classifier), media_type=md),
+        rec.log("terrain/legend", rr.TextDocument(_course_text(run, classifier, about), media_type=md),
                 static=True)  # fmt: skip
         body_entity = _body_entities(model)
         geoms = _log_geoms(rec, model, body_entity)
