@@ -8,6 +8,7 @@
 #     name: python3
 #   thesis:
 #     needs: []
+#     estimate_s: {full: 900, quick: 60}
 # ---
 
 # %% [markdown]

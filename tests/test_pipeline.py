@@ -27,10 +27,9 @@ from thesislib.runner import main
 from thesislib.runner.report import unexplained_warnings
 
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.py"))
-#: Notebooks whose outputs still show a warning their text does not explain, being rewritten
-#: (issues 32 and 33: 11's sklearn ConvergenceWarning, 12's "All-NaN slice"); empty this set
-#: when they land. Every other notebook must show none.
-WARNINGS_LEFT = {"11_online_classification", "12_gait_choice"}
+#: Notebooks whose outputs may still show a warning their text does not explain (none: every
+#: notebook must show none).
+WARNINGS_LEFT: set[str] = set()
 #: The notebooks run again one at a time (figures, tables and recordings; none needs another).
 AGAIN = ("01_terrains", "03_feature_vectors", "06_recordings")
 

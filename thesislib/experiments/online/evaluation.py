@@ -28,7 +28,14 @@ from ...checks import check_count, check_number, check_type
 from ...features.online import sliding_features
 from ...robot.cpg import TABLE_4_2, cpg_period
 from ...sim import REALISTIC_OPTIONS, RunOptions
-from ...sim.course import CourseLayout, Patch, strip_course
+from ...sim.course import (
+    OUTDOOR_BEHIND,
+    OUTDOOR_LENGTH,
+    OUTDOOR_WIDTH,
+    CourseLayout,
+    Patch,
+    strip_course,
+)
 from ...sim.walk import CourseRun, simulate_course
 from ...terrains import TERRAIN_NAMES, check_terrain
 from .classifier import OnlineClassifier
@@ -38,6 +45,7 @@ from .filtering import decide
 __all__ = [
     "DETECTION_HOLD",
     "COURSE_SEED",
+    "MIN_VISIT",
     "detection_times",
     "CourseEvaluation",
     "course_layouts",
@@ -47,7 +55,11 @@ __all__ = [
     "GAIT_PERIOD",
     "FEET_ON_PATCH",
     "feet_truth",
+    "six_feet_since",
+    "evaluate_beliefs",
     "single_terrain_walks",
+    "sensor_tick_time",
+    "OUTDOOR",
 ]
 
 #: The CPG's period (s) at the default tripod (about 2.65 s): latencies in gait periods.
@@ -60,6 +72,11 @@ FEET_ON_PATCH = 4
 DETECTION_HOLD = 10
 #: Base seed of the evaluation courses (never used for training runs).
 COURSE_SEED = 50_000
+#: A boundary counts for the time to detect when the robot then stays on the new patch at least
+#: this long (s): the p90 target (4 s) plus the 1 s hold. The open-loop robot wanders on outdoor
+#: courses; a shorter visit (4 of 6 feet on a patch, then back) is a *brief visit*, counted apart
+#: (no decision could both meet the target and hold for a second on it).
+MIN_VISIT = 5.0
 
 
 def detection_times(
@@ -84,7 +101,8 @@ def detection_times(
     DataFrame
         One row per boundary: ``tick`` (first tick on the new terrain), ``from``, ``to``,
         ``detect_s`` (seconds from the boundary to the first tick of the run of correct
-        predictions; inf if never detected before the next boundary or the end).
+        predictions; inf if never detected before the next boundary or the end), ``visit_s``
+        (seconds on the new terrain until the next boundary or the walk's end).
     """
     tick = check_number(tick, "tick", above=0.0, hint="seconds per tick")
     hold = check_count(hold, "hold", hint="ticks the prediction must name the new terrain")
@@ -111,10 +129,12 @@ def detection_times(
             if ok[i : i + need].all():
                 found = i * tick
                 break
-        rows.append({"tick": int(b), "from": int(truth[b - 1]), "to": int(new), "detect_s": found})
-    out = pd.DataFrame(rows, columns=["tick", "from", "to", "detect_s"])
+        rows.append({"tick": int(b), "from": int(truth[b - 1]), "to": int(new), "detect_s": found,
+                     "visit_s": (end - b) * tick})  # fmt: skip
+    out = pd.DataFrame(rows, columns=["tick", "from", "to", "detect_s", "visit_s"])
     # typed also when empty (a walk without a boundary), so concatenations stay numeric
-    return out.astype({"tick": np.int64, "from": np.int64, "to": np.int64, "detect_s": float})
+    return out.astype({"tick": np.int64, "from": np.int64, "to": np.int64, "detect_s": float,
+                       "visit_s": float})  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -141,11 +161,29 @@ class CourseEvaluation:
         t = self.ticks
         return float((t.truth == t.pred).mean())
 
+    def settled_on_patch(self, after: float = GAIT_PERIOD) -> float:
+        """Per-tick accuracy over the ticks at least ``after`` seconds (default one stride)
+        after all six feet first stood on the current patch (the feet's truth), up to the next
+        boundary: the robot wholly on one patch (the ticks need the ``six_since`` column,
+        :func:`evaluate_beliefs`)."""
+        t = self.ticks[self.ticks.six_since >= after]
+        return float((t.truth == t.pred).mean())
+
     def settled_accuracy(self, after: float = 4.0) -> float:
         """Per-tick accuracy over ticks at least ``after`` seconds past the last boundary (a
         40-step window lies wholly on the trunk's terrain after 4 s)."""
         t = self.ticks[self.ticks.since >= after]
         return float((t.truth == t.pred).mean())
+
+    def counted(self, min_visit: float = MIN_VISIT) -> pd.DataFrame:
+        """The detections of boundaries whose visit lasts at least ``min_visit`` seconds."""
+        return self.detections[self.detections.visit_s >= min_visit]
+
+    def detect_quantile(self, q: float, min_visit: float = MIN_VISIT) -> float:
+        """Quantile ``q`` of the time to detect over :meth:`counted` boundaries (inf counts as
+        never; NaN when there is none)."""
+        d = self.counted(min_visit).detect_s
+        return float(np.quantile(d, q, method="inverted_cdf")) if len(d) else float("nan")
 
     @property
     def median_detect(self) -> float:
@@ -156,19 +194,29 @@ class CourseEvaluation:
         return float(np.quantile(self.detections.detect_s, 0.9, method="inverted_cdf"))
 
 
-def course_layouts(n: int, n_patches: int, seed: int = COURSE_SEED) -> list:
-    """The seeded evaluation layouts (:func:`~thesislib.sim.course.strip_course`)."""
+#: :func:`course_layouts`' keywords for courses of outdoor patch sizes (2-6 m strips, 30 m wide,
+#: 5 m of ground behind the start; :data:`~thesislib.sim.course.OUTDOOR_LENGTH`).
+OUTDOOR = {"length": OUTDOOR_LENGTH, "width": OUTDOOR_WIDTH, "behind": OUTDOOR_BEHIND}
+
+
+def course_layouts(n: int, n_patches: int, seed: int = COURSE_SEED, **strips) -> list:
+    """The seeded evaluation layouts (:func:`~thesislib.sim.course.strip_course` with
+    ``strips``, e.g. :data:`OUTDOOR`; default its 0.6-0.9 m strips)."""
     n = check_count(n, "n", hint="courses")
-    return [strip_course(seed + i, n_patches) for i in range(n)]
+    return [strip_course(seed + i, n_patches, **strips) for i in range(n)]
 
 
 def simulate_courses(
-    n: int, n_patches: int, seed: int = COURSE_SEED, options: RunOptions = REALISTIC_OPTIONS
+    n: int,
+    n_patches: int,
+    seed: int = COURSE_SEED,
+    options: RunOptions = REALISTIC_OPTIONS,
+    **strips,
 ) -> list[CourseRun]:
     """Walks across :func:`course_layouts`, course ``i`` simulated with seed ``seed + i``;
     walks that flipped or left the ground are left out."""
     out = []
-    for i, layout in enumerate(course_layouts(n, n_patches, seed)):
+    for i, layout in enumerate(course_layouts(n, n_patches, seed, **strips)):
         run = simulate_course(layout, seed + i, options, keep_trajectory=False)
         if run.reason == 0:
             out.append(run)
@@ -201,6 +249,74 @@ def _since(truth: np.ndarray) -> np.ndarray:
     return (idx - bnd[np.searchsorted(bnd, idx, side="right") - 1]) * 0.1
 
 
+def six_feet_since(run: CourseRun, truth: np.ndarray) -> np.ndarray:
+    """Seconds (n_ticks,) since all six feet first stood on the patch of ``truth`` (the terrain
+    decided per tick) during its current stretch; -1 while they have not (yet)."""
+    check_type(run, "run", CourseRun)
+    feet = np.asarray(run.extras["foot_pos"], dtype=float).reshape(len(run.truth), 6, 3)
+    under = run.layout.terrain_at(feet[..., :2])  # (n_ticks, 6)
+    truth = np.asarray(truth)
+    all6 = (under == truth[:, None]).all(axis=1) & (truth >= 0)
+    out = np.full(len(truth), -1.0)
+    start = -1
+    for i in range(len(truth)):
+        if i and truth[i] != truth[i - 1]:
+            start = -1
+        if start < 0 and all6[i]:
+            start = i
+        if start >= 0:
+            out[i] = (i - start) * 0.1
+    return out
+
+
+def evaluate_beliefs(
+    beliefs: list, runs: list[CourseRun], truth: str = "feet", decisions: list | None = None
+) -> CourseEvaluation:
+    """:class:`CourseEvaluation` of per-tick beliefs (one (n_ticks, n_classes) array per run,
+    NaN rows where there is none), decided by their argmax (or given ``decisions``, one
+    (n_ticks,) int array per run, -1 where none)."""
+    from .filtering import winners
+
+    if isinstance(runs, CourseRun) or not hasattr(runs, "__len__") or not len(runs):
+        raise ValueError("runs must be a non-empty list of CourseRun (simulate_courses)")
+    if len(beliefs) != len(runs):
+        raise ValueError(f"beliefs must hold one array per run, got {len(beliefs)} for {len(runs)}")
+    if truth not in ("trunk", "feet"):
+        raise ValueError(f"truth must be 'trunk' or 'feet', got {truth!r}")
+    ticks, dets = [], []
+    for c, (run, src) in enumerate(zip(runs, beliefs, strict=True)):
+        check_type(run, f"runs[{c}]", CourseRun, "a CourseRun (thesislib.sim.simulate_course)")
+        src = np.asarray(src, dtype=float)
+        if src.shape != (len(run.truth), len(TERRAIN_NAMES)):
+            raise ValueError(
+                f"beliefs[{c}] must be ({len(run.truth)}, {len(TERRAIN_NAMES)}), got {src.shape}"
+            )
+        pred = winners(src) if decisions is None else np.asarray(decisions[c], dtype=int)
+        ok = pred >= 0
+        conf = np.where(ok, np.nan_to_num(src).max(axis=1), np.nan)
+        t = run.truth if truth == "trunk" else feet_truth(run)
+        sel = ok & (t >= 0)
+        six = six_feet_since(run, t) if "foot_pos" in run.extras else np.full(len(t), -1.0)
+        ticks.append(
+            pd.DataFrame(
+                {
+                    "course": c,
+                    "tick": np.flatnonzero(sel),
+                    "time": run.time[sel],
+                    "truth": t[sel],
+                    "pred": pred[sel],
+                    "confidence": conf[sel],
+                    "since": _since(t)[sel],
+                    "six_since": six[sel],
+                }
+            )
+        )
+        d = detection_times(pred, t)
+        d.insert(0, "course", c)
+        dets.append(d)
+    return CourseEvaluation(pd.concat(ticks, ignore_index=True), pd.concat(dets), list(runs))
+
+
 def evaluate_courses(
     clfs: dict, runs: list[CourseRun], rule: str = "raw", truth: str = "trunk", **params
 ) -> dict[str, CourseEvaluation]:
@@ -226,33 +342,13 @@ def evaluate_courses(
         raise ValueError(f"truth must be 'trunk' or 'feet', got {truth!r}")
     out = {}
     for name, clf in clfs.items():
-        ticks, dets = [], []
-        for c, run in enumerate(runs):
+        beliefs, decisions = [], []
+        for run in runs:
             p = clf.predict_run(run)
             pred, belief = decide(p, rule, window_ticks=clf.window, **params)
-            src = belief if belief is not None else p
-            ok = pred >= 0
-            conf = np.where(ok, np.nan_to_num(src).max(axis=1), np.nan)
-            t = run.truth if truth == "trunk" else feet_truth(run)
-            sel = ok & (t >= 0)
-            since = _since(t)
-            ticks.append(
-                pd.DataFrame(
-                    {
-                        "course": c,
-                        "tick": np.flatnonzero(sel),
-                        "time": run.time[sel],
-                        "truth": t[sel],
-                        "pred": pred[sel],
-                        "confidence": conf[sel],
-                        "since": since[sel],
-                    }
-                )
-            )
-            d = detection_times(pred, t)
-            d.insert(0, "course", c)
-            dets.append(d)
-        out[name] = CourseEvaluation(pd.concat(ticks, ignore_index=True), pd.concat(dets), runs)
+            beliefs.append(belief if belief is not None else p)
+            decisions.append(pred)
+        out[name] = evaluate_beliefs(beliefs, runs, truth, decisions)
     return out
 
 
@@ -325,3 +421,30 @@ def tick_time(clf: OnlineClassifier, run: CourseRun, repeat: int = 3) -> dict[st
                 filt.update(np.clip(out, 1e-12, None))
         best_whole = min(best_whole, (time.perf_counter() - t0) / len(ch))
     return {"network_us": best_net * 1e6, "tick_us": best_tick * 1e6, "whole_us": best_whole * 1e6}
+
+
+def sensor_tick_time(sensor, run: CourseRun, repeat: int = 3) -> dict[str, float]:
+    """The whole tick of a :class:`~.sensor.TerrainSensor` (microseconds, best of ``repeat``
+    passes over the walk: stride tracking, window features, the ensembles, the fusion and the
+    decision; ``whole_us``) and, in the same run, the previous pipeline's
+    (:func:`tick_time`'s ``whole_us`` of the sensor's first window network alone:
+    ``previous_us``)."""
+    from .sensor import TerrainSensor
+
+    check_type(sensor, "sensor", TerrainSensor)
+    check_type(run, "run", CourseRun)
+    repeat = check_count(repeat, "repeat", hint="passes over the walk")
+    rows, phases = list(run.values), [float(p) for p in run.phase]
+    best = np.inf
+    for _ in range(repeat):
+        st = sensor.stepper()
+        t0 = time.perf_counter()
+        for row, ph in zip(rows, phases, strict=True):
+            st.step(row, ph)
+        best = min(best, (time.perf_counter() - t0) / len(rows))
+    out = {"whole_us": best * 1e6}
+    if sensor.window is not None:
+        w = sensor.window
+        single = OnlineClassifier(w.network, w.mean, w.scale, w.window, w.channel_set, w.n_bins)
+        out["previous_us"] = tick_time(single, run, repeat)["whole_us"]
+    return out

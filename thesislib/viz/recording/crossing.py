@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .crossing_legs import leg_belief_view, leg_series, send_leg_beliefs
 from .crossing_views import (
     event_lines,
     gait_rows,
@@ -49,7 +50,7 @@ from .rrd import (
     view_height_px,
 )
 
-__all__ = ["record_crossing", "PREDICTED_RGB8"]
+__all__ = ["record_crossing", "leg_belief_view", "send_leg_beliefs", "PREDICTED_RGB8"]
 
 PREDICTED_RGB8 = np.array([255, 127, 14], dtype=np.uint8)
 """The prediction's colour (dots, confidence line, 3D label): bright orange."""
@@ -70,10 +71,12 @@ def _power_note(run) -> str:
     )
 
 
-def _course_text(run, classifier, stop: str | None, power: bool = False) -> str:
+def _course_text(
+    run, classifier, stop: str | None, power: bool = False, about: str | None = None
+) -> str:
     """The course panel (markdown): the patches by name, the gaits, the classifier, what the
     power plot can show, and why the recording stops early."""
-    about = (
+    about = about or (
         f"classifier: {classifier.network.live_structure()} ({classifier.n_synapses} "
         f"synapses), window {classifier.window} ticks, channels {classifier.channel_set}"
         if classifier is not None
@@ -115,6 +118,8 @@ def record_crossing(
     probs_label: str = "predicted",
     power: dict | None = None,
     title: str | None = None,
+    leg_beliefs=None,
+    about: str | None = None,
 ):
     """Record a :class:`~thesislib.sim.walk.CourseRun` and a classifier's predictions.
 
@@ -136,6 +141,12 @@ def record_crossing(
     power : dict of str -> ndarray (n_ticks,), optional
         Power drawn per tick (W) by name (e.g. the servos' copper loss, mechanical power, idle
         power and their total), plotted in kW as ``power/<name>`` in one plot.
+    leg_beliefs : ndarray, shape (n_ticks, 6, n_classes), optional
+        Each leg's belief (e.g. its latest stride's likelihoods,
+        :meth:`~thesislib.experiments.online.sensor.TerrainSensor.leg_beliefs`), NaN where it
+        has none: logged as one series per leg (``legs/<leg>``) in a plot of its own.
+    about : str, optional
+        What made the predictions, for the course panel (default: the classifier's network).
     title : str, optional
         The 3D view's title; default ``"walk across patches: online classifier"``, or with
         ``probs_label`` other than ``"predicted"`` ``"gait switching mission: <label> and gait"``
@@ -158,8 +169,9 @@ def record_crossing(
     ``terrain/events`` (the latest events, newest first), when the walk switched gaits
     ``gait/<gait>`` (index into ``run.gaits``, one series per gait walked), and
     ``power/<name>`` (kW) with ``servo/beyond_envelope`` (the share of joint-steps beyond the
-    datasheet servo's torque-speed line). All stacked plots show the same time range (0 to the
-    last tick shown).
+    datasheet servo's torque-speed line), with ``leg_beliefs`` ``legs/<leg>`` (the terrain
+    index each leg's belief names). All stacked plots show the same time range (0 to the last
+    tick shown).
 
     Returns
     -------
@@ -194,6 +206,8 @@ def record_crossing(
     layout = run.layout
     md = "text/markdown"
     t_ticks = np.rint(run.time[:n] * 1e9).astype(np.int64)
+    legs = leg_series(leg_beliefs, len(run.truth)) if leg_beliefs is not None else {}
+    legs = {leg: v[:n] for leg, v in legs.items()}
     with recording("thesislib_crossing", path, recording_id or f"crossing-{run.seed}") as rec:
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for i, patch in enumerate(layout.patches):
@@ -213,7 +227,7 @@ def record_crossing(
         switched = len(run.gaits) > 1
         rec.log(
             "terrain/legend",
-            rr.TextDocument(_course_text(run, classifier, stop, bool(power)), media_type=md),
+            rr.TextDocument(_course_text(run, classifier, stop, bool(power), about), media_type=md),
             static=True,
         )
 
@@ -245,6 +259,7 @@ def record_crossing(
                 power,
                 probs_label,
                 int(t_ticks[-1]),
+                legs,
             )  # fmt: skip
         )
         t_ns = np.rint(np.arange(1, n_steps + 1) * float(model.opt.timestep) * 1e9)
@@ -264,6 +279,7 @@ def record_crossing(
             send_series(rec, f"power/{k}", sim_time, t_ticks, v)
         if power and run.beyond_envelope is not None:
             send_series(rec, "servo/beyond_envelope", sim_time, t_ticks, run.beyond_envelope[:n])
+        send_leg_beliefs(rec, sim_time, t_ticks, legs)
         now = _now_lines(truth, pred, conf, gi, run.gaits, probs_label)
         rec.send_columns(
             "terrain/now",
@@ -301,9 +317,10 @@ def record_crossing(
     return path
 
 
-def _blueprint(run, track, start, quat, title, rows, grows, ticks, power, label, t_end):
+def _blueprint(run, track, start, quat, title, rows, grows, ticks, power, label, t_end, legs):
     """The layout: the 3D view following the trunk over the latest events, the now and course
-    panels; beside it the stacked plots on one time range (terrain, confidence, gait, power)."""
+    panels; beside it the stacked plots on one time range (terrain, gait, the legs' beliefs,
+    confidence, power)."""
     import rerun.blueprint as rrb
 
     fwd = _quat_rotate(quat, [1.0, 0.0, 0.0])
@@ -321,7 +338,8 @@ def _blueprint(run, track, start, quat, title, rows, grows, ticks, power, label,
     drawn = {k: v for k, v in power.items() if np.ptp(v) > 0}  # a constant (idle) is named
     steady = {k: float(v[0]) for k, v in power.items() if k not in drawn}
     conf_name = "confidence" if label == "predicted" else f"{label} of the winner"
-    entries = [len(rows), *([len(grows)] if grows else []), *([len(drawn)] if power else [])]
+    entries = [len(rows), *([len(grows)] if grows else []), *([len(legs)] if legs else []),
+               *([len(drawn)] if power else [])]  # fmt: skip
     shares = stack_shares([*entries, 0], [True] * len(entries) + [False], min_plot_px=60.0)
     tabbed = bool(power)  # the switching view: power and the winner's share share a tab
     if tabbed:
@@ -357,6 +375,8 @@ def _blueprint(run, track, start, quat, title, rows, grows, ticks, power, label,
                 ),  # fmt: skip
             )
         )
+    if legs:
+        plots.append(leg_belief_view(legs, height[len(plots)], axis_x, idx))
     last = height[-1]  # in tabs, the tab bar takes the place of the view's title bar
     conf_view = series_view(
         "terrain/confidence",
