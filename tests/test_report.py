@@ -269,3 +269,20 @@ def test_mujoco_warnings_go_to_the_notebooks_log_and_its_page(env):
     assert "MuJoCo warned 1 time(s)" in page and "1 unstable simulation" in page
     assert main([str(nb), "--force"]) == 0  # a rerun starts the job's log afresh
     assert len(mujoco_log_lines(log)) == 1
+
+
+def test_readme_links_to_outputs_point_into_the_runs_folders(env):
+    """A README cell's link to ``figures/...`` or ``recordings/...`` leads to this run's output
+    folders (``$THESIS_FIGURES_DIR``), a link to any other file to the repository's copy."""
+    from thesislib.config import ROOT
+    from thesislib.runner.report import _md_inline
+
+    folder = env / "build" / "report"
+    html = _md_inline("see [`figures/t.md`](figures/t.md), [it](recordings/a.rrd), [r](README.md)",
+                      folder)  # fmt: skip
+    hrefs = [h.split('"')[0] for h in html.split('href="')[1:]]
+    assert [(folder / h).resolve() for h in hrefs] == [
+        (env / "figures" / "t.md").resolve(),
+        (env / "rec" / "a.rrd").resolve(),
+        (ROOT / "README.md").resolve(),
+    ]

@@ -74,11 +74,22 @@ def _md_inline(text: str, folder: Path) -> str:
             if re.match(r"^[a-z]+:", target):
                 out.append(f'<a href="{html.escape(target)}">{label}</a>')
             else:
-                href = os.path.relpath(ROOT / target, folder)
+                href = os.path.relpath(_local_target(target), folder)
                 out.append(f'<a href="{html.escape(href)}">{label}</a>')
         pos = m.end()
     out.append(html.escape(text[pos:]))
     return "".join(out)
+
+
+def _local_target(target: str) -> Path:
+    """Where a README link's relative ``target`` is for this run: ``figures/...`` and
+    ``recordings/...`` in the run's folders (:func:`~thesislib.config.figures_dir`,
+    ``$THESIS_FIGURES_DIR``: the run's outputs), anything else in the repository."""
+    from ..config import recordings_dir
+
+    head, _, rest = target.partition("/")
+    folders = {"figures": figures_dir, "recordings": recordings_dir}
+    return folders[head]() / rest if head in folders and rest else ROOT / target
 
 
 def unexplained_warnings(nb) -> list:
