@@ -5,6 +5,7 @@ import pytest
 
 from thesislib.robot.sensors import LEGS
 from thesislib.sim import REALISTIC_OPTIONS, CourseLayout, Patch, simulate_course
+from thesislib.terrains import TERRAIN_NAMES
 from thesislib.viz.recording import read_rrd, record_crossing
 
 
@@ -29,5 +30,10 @@ def test_the_legs_beliefs_are_logged_per_leg(tmp_path):
         got = np.array([v[0] for v in rec[f"/legs/{leg}"]["Scalars:scalars"]])
         want = legs[:, k][np.isfinite(legs[:, k]).all(axis=1)].argmax(axis=1)
         np.testing.assert_array_equal(got, want)
+    # the legs' plot shows terrain indices: the course panel names every index it shows
+    legend = rec["/terrain/legend"]["TextDocument:text"][0][0]
+    named = {int(k) for k in legs[np.isfinite(legs).all(axis=2)].argmax(axis=1)}
+    for k in named:
+        assert f"**{k}** {TERRAIN_NAMES[k]}" in legend
     with pytest.raises(ValueError, match="leg_beliefs must be"):
         record_crossing(run, None, path, probs=belief, leg_beliefs=legs[:, :5])

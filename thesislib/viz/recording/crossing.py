@@ -72,7 +72,12 @@ def _power_note(run) -> str:
 
 
 def _course_text(
-    run, classifier, stop: str | None, power: bool = False, about: str | None = None
+    run,
+    classifier,
+    stop: str | None,
+    power: bool = False,
+    about: str | None = None,
+    indices=(),
 ) -> str:
     """The course panel (markdown): the patches by name, the gaits, the classifier, what the
     power plot can show, and why the recording stops early."""
@@ -87,6 +92,10 @@ def _course_text(
         f"physics profile: {getattr(run, 'physics', 'lpzrobots')}\n\n"
         f"gaits: {' · '.join(run.gaits)}\n\n{about}"
     )
+    if len(indices):  # the legs' plot shows terrain indices: their names
+        text += "\n\nterrain index (per-leg plot): " + " · ".join(
+            f"**{k}** {terrain_name(k)}" for k in indices
+        )
     if power:
         text += f"\n\n{_power_note(run)}"
     return (f"**{stop}**\n\n" if stop else "") + text  # first: seen without scrolling
@@ -208,6 +217,8 @@ def record_crossing(
     t_ticks = np.rint(run.time[:n] * 1e9).astype(np.int64)
     legs = leg_series(leg_beliefs, len(run.truth)) if leg_beliefs is not None else {}
     legs = {leg: v[:n] for leg, v in legs.items()}
+    named = np.concatenate([np.zeros(0), *legs.values()])
+    leg_indices = sorted({int(k) for k in named[np.isfinite(named)]})
     with recording("thesislib_crossing", path, recording_id or f"crossing-{run.seed}") as rec:
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for i, patch in enumerate(layout.patches):
@@ -227,7 +238,9 @@ def record_crossing(
         switched = len(run.gaits) > 1
         rec.log(
             "terrain/legend",
-            rr.TextDocument(_course_text(run, classifier, stop, bool(power), about), media_type=md),
+            rr.TextDocument(
+                _course_text(run, classifier, stop, bool(power), about, leg_indices), media_type=md
+            ),
             static=True,
         )
 

@@ -32,8 +32,8 @@ def leg_belief_view(series: dict, height_px: float, axis_x, index_range=(0.0, 13
     lo, hi = index_range
     return series_view(
         "legs",
-        "per leg: the terrain its last stride names",
-        "terrain index, as in the terrain plot",
+        "per leg: its last stride's terrain",
+        "index, names in the course panel",
         values=[np.array([lo - 0.6, hi + 0.6])],
         n_entries=len(names),
         contents=[f"+ {n}" for n in names],
