@@ -111,6 +111,13 @@ def test_every_notebook_side_by_side_and_one_at_a_time_gives_the_same_bytes(
     pages = check_links(index)
     assert {p.stem for p in pages} == {nb.stem for nb in NOTEBOOKS} | {"index"}
     assert "ds_01 accuracy" in index.read_text()
+    # the README's generated tables read the tables these notebooks write (names, columns):
+    # a renamed table or column fails here, not at the end of a full-scale run
+    from thesislib.runner.readme import README, check, update
+
+    run = json.loads((side / "build" / "notebooks" / "timings.json").read_text())
+    written = update(README.read_text(), side / "figures", run)
+    assert check(written, side / "figures", run) == []
 
     again = [nb for nb in NOTEBOOKS if nb.stem in AGAIN]
     assert len(again) == len(AGAIN), "a notebook of AGAIN is gone"

@@ -81,6 +81,17 @@ class Block:
     caption: str = ""
 
 
+_MISSION_COLUMNS = (
+    ("controller", "controller"),
+    ("cost", "kJ per delivered metre"),
+    ("cost_lo", "95 % low"),
+    ("cost_hi", "95 % high"),
+    ("missions", "missions"),
+    ("finished", "finished"),
+    ("falls", "falls"),
+)
+"""Notebook 12's ``gait_missions`` columns the README shows (one block per physics profile)."""
+
 BLOCKS: tuple[Block, ...] = (
     Block(
         "thesis_vs_reproduction",
@@ -123,42 +134,44 @@ BLOCKS: tuple[Block, ...] = (
         "11_online_classification",
         (
             ("protocol", "protocol"),
-            ("features", "features"),
-            ("classifier", "classifier"),
-            ("mean", "window accuracy"),
-            ("std", "std"),
+            ("kitt_nn", "kitt_nn"),
+            ("random forest", "random forest"),
+            ("test windows", "test windows"),
         ),  # fmt: skip
-        caption="Beyond the thesis: the classifier under the realistic protocol.",
+        caption="Beyond the thesis: the classifiers under the thesis's and the realistic protocol.",
     ),
     Block(
         "online_detection",
         "online_detection",
         "11_online_classification",
         (
-            ("network", "network"),
-            ("courses", "courses"),
-            ("boundaries", "boundaries"),
-            ("per-tick accuracy", "per-tick accuracy"),
+            ("decision", "decision"),
+            ("per-tick accuracy", "per tick"),
+            ("settled (1 stride after 6 feet on the patch)", "settled"),
             ("median detect (s)", "median detect (s)"),
             ("p90 detect (s)", "p90 detect (s)"),
             ("undetected", "undetected"),
+            ("boundaries", "boundaries"),
+            ("false switches per min", "false switches / min"),
         ),  # fmt: skip
-        caption="Beyond the thesis: online classification on courses of terrain patches.",
+        caption="Beyond the thesis: terrain sensing on courses of outdoor patches (2-6 m strips).",
     ),
     Block(
         "gait_missions",
         "gait_missions",
         "12_gait_choice",
-        (
-            ("controller", "controller"),
-            ("cost", "kJ per delivered metre"),
-            ("cost_lo", "95 % low"),
-            ("cost_hi", "95 % high"),
-            ("missions", "missions"),
-            ("finished", "finished"),
-            ("falls", "falls"),
-        ),  # fmt: skip
-        caption="Beyond the thesis: missions, the gait chosen by terrain against fixed gaits.",
+        _MISSION_COLUMNS,
+        rows=lambda df: df[df["profile"] == "field"],
+        caption="Beyond the thesis: missions on the field profile (datasheet servos, ground "
+        "that yields), the gait chosen by terrain against fixed gaits.",
+    ),
+    Block(
+        "gait_missions_lpzrobots",
+        "gait_missions",
+        "12_gait_choice",
+        _MISSION_COLUMNS,
+        rows=lambda df: df[df["profile"] == "lpzrobots"],
+        caption="Beyond the thesis: the same missions on lpzrobots' physics.",
     ),
 )
 """The README's generated tables, in the order they appear."""
