@@ -63,11 +63,19 @@ def _power_note(run) -> str:
 
     bound = N_SERVOS * SERVO.voltage * SERVO.stall_current
     limit = float(np.abs(run.model.actuator_forcerange).max())
-    return (
+    head = (
         f"power: the {SERVO.name} model ({SERVO.stall_torque:g} N m at {SERVO.stall_current:g} A "
-        f"stall: {N_SERVOS} servos at stall draw {bound / 1e3:.2f} kW); the simulated servos "
-        f"push up to {limit:g} N m, so where they strain (a stumble, the course's edge) the "
-        f"model extrapolates beyond any {SERVO.name} (tab: beyond the servo's envelope)"
+        f"stall: {N_SERVOS} servos at stall draw {bound / 1e3:.2f} kW); "
+    )
+    if limit <= SERVO.stall_torque * (1.0 + 1e-9):  # the field profile's datasheet servos
+        return head + (
+            f"the simulated servos are that datasheet's (at most {limit:g} N m, on its "
+            "torque-speed line), so the power stays within it (tab: beyond the servo's envelope)"
+        )
+    return head + (
+        f"the simulated servos push up to {limit:g} N m, so where they strain (a stumble, the "
+        f"course's edge) the model extrapolates beyond any {SERVO.name} (tab: beyond the "
+        "servo's envelope)"
     )
 
 
