@@ -49,7 +49,8 @@ from thesislib.nn import FeedForwardNetwork
 from thesislib.pruning import prune
 from thesislib.robot.gaits import Gait, get_gait
 from thesislib.sim import REALISTIC_OPTIONS
-from thesislib.sim.course import CourseLayout, Patch, course_model, strip_course
+from thesislib.sim.course import CourseLayout, Patch, strip_course
+from thesislib.sim.course_build import course_model
 from thesislib.sim.walk import GaitController, simulate_course
 from thesislib.xor_mnist import make_xor
 

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from thesislib.sim import REALISTIC_OPTIONS, RunOptions
-from thesislib.sim.course import CourseLayout, Patch, course_model, strip_course
+from thesislib.sim.course import CourseLayout, Patch, strip_course
+from thesislib.sim.course_build import course_model
 from thesislib.sim.walk import simulate_course
 from thesislib.terrains import TERRAIN_NAMES
 

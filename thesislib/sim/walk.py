@@ -26,7 +26,8 @@ from ..robot.sensors import N_ANGLES, SENSOR_NAMES
 from ..robot.servo import beyond_envelope, servo_power
 from .batch import RunOptions, _n_threads, readout, servo_targets
 from .controller import GaitController, controller_gaits
-from .course import CourseLayout, _compile, _draw_course, _mesh_depth
+from .course import CourseLayout
+from .course_build import _compile, _draw_course, _mesh_depth
 from .model import (
     _STATE_SPEC,
     CONTROL_INTERVAL,
