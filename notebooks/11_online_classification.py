@@ -307,7 +307,9 @@ stress.round(3)
 
 # %%
 show = min(3, len(course_runs))
-fig, axes = plt.subplots(show, 1, figsize=(12, 2.8 * show), squeeze=False, sharex=False)
+fig, axes = plt.subplots(
+    show, 1, figsize=(12, 2.8 * show), squeeze=False, sharex=False, layout="constrained"
+)  # titles clear of the row above
 shown_beliefs, shown_pred = sensor_decisions(sensor, course_runs[:show])
 ev_sensor = online_eval.evaluate_beliefs(shown_beliefs, course_runs[:show], "feet", shown_pred)
 for c in range(show):
@@ -318,7 +320,8 @@ for c in range(show):
     used = sorted(set(t.truth) | set(t.pred))
     ax.set_yticks(used, [TERRAIN_NAMES[i] for i in used])
     ax.set_ylabel("terrain")
-    ax.set_xlabel("time (s)")
+    if c == show - 1:
+        ax.set_xlabel("time (s)")
     ax.set_title(f"course {c}: {' -> '.join(course_runs[c].layout.terrains)}", fontsize=10)
 axes[0, 0].legend(loc="upper left")
 fig.colorbar(sc, ax=axes[:, 0], label="belief of the decided terrain")

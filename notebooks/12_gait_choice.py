@@ -145,7 +145,7 @@ for i, p in enumerate(SHOWN):
         sc = ax.scatter(d.frequency, d.cost, c=d.lift, cmap="viridis", norm=norm, s=12)
         ax.set_yscale("log")
         ax.set_title(f"{t} ({p})", fontsize=8)
-        ax.tick_params(labelsize=6)
+        ax.tick_params(which="both", labelsize=6)  # the log axis's minor labels too
         if j == 0:
             ax.set_ylabel("J per metre")
         if i == len(SHOWN) - 1:
