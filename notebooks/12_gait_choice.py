@@ -136,7 +136,7 @@ land = pd.concat(
 )  # fmt: skip
 terrains = list(budget.terrains)
 fig, axes = plt.subplots(len(SHOWN), len(terrains), figsize=(2.2 * len(terrains) + 1, 6.5),
-                         sharex=True, squeeze=False)  # fmt: skip
+                         sharex=True, squeeze=False, layout="constrained")  # fmt: skip
 norm = plt.Normalize(*search.SPACE["p2"])
 for i, p in enumerate(SHOWN):
     for j, t in enumerate(terrains):
